@@ -18,8 +18,8 @@ Several scenarios: ``QuadHoverSB3VecEnv(["hover", "gust"], n_envs=8)`` holds one
 scenario (envs 0-3 fly hover, 4-7 gust; N split as evenly as possible, the first scenarios get the
 remainder), each stepped once per ``step``.
 
-``infos[i]`` holds the keys the vector env reports (``time``, ``wind``, ``termination``), as Python
-scalars / per-env arrays like the single env's, plus ``wind_model``.
+``infos[i]`` holds the single env's keys (``time``, ``wind``, ``wind_model``, ``rotor_speeds``,
+``altitude``, ``termination``) as Python scalars / per-env arrays like the single env's.
 """
 
 from __future__ import annotations
@@ -102,19 +102,7 @@ class QuadHoverSB3VecEnv(VecEnv):
             obs[sl], rewards[sl] = o, r
             done = terminated | truncated
             dones[sl] = done
-            # per-env values before any reset: final_info for the envs that ended, info for the rest
-            keys, columns = [], []
-            final = info.get("final_info")
-            for key, value in info.items():
-                if key.startswith("_") or key.startswith("final"):
-                    continue
-                if final is not None and key in final:
-                    value = np.where(done.reshape(-1, *[1] * (value.ndim - 1)), final[key], value)
-                keys.append(key)
-                columns.append(value.tolist() if value.ndim == 1 else list(value))  # Python scalars / rows
-            keys += ["TimeLimit.truncated", "wind_model"]
-            columns += [(truncated & ~terminated).tolist(), [venv.scenario.wind.name] * len(done)]
-            chunk = [dict(zip(keys, values)) for values in zip(*columns)]
+            chunk = _per_env_infos(info, done, truncated & ~terminated, venv.scenario.wind.name)
             for j in np.flatnonzero(done):
                 chunk[j]["terminal_observation"] = info["final_obs"][j].copy()
                 self.reset_infos[sl.start + j] = {"time": 0.0, "wind_model": venv.scenario.wind.name}
@@ -210,3 +198,28 @@ def _reset_keeping_streams(venv: QuadHoverVectorEnv, seeds: Sequence[int | None]
             rngs[j] = seeding.np_random(int(s))[0]
     venv.sim.reset(np.arange(venv.num_envs), rngs)
     return venv.sim.obs.copy()
+
+
+def _per_env_infos(info: dict[str, Any], done: np.ndarray, time_limit: np.ndarray, wind_model: str) -> list[dict]:
+    """The single env's ``info`` of each copy (plus DummyVecEnv's ``TimeLimit.truncated``) from a vector info.
+
+    For a copy that just ended, its values are those before the autoreset (``final_info``), as the
+    single env reports them on its last step. Python scalars and per-env rows, like the single env's.
+    This runs once per env per step, so it builds each dict as one literal (a profile at 1024 envs
+    had the generic ``dict(zip(keys, values))`` as the largest cost of the adapter).
+    """
+    final = info.get("final_info")
+
+    def column(key: str) -> np.ndarray:
+        value = info[key]
+        if final is None:
+            return value
+        return np.where(done.reshape(-1, *[1] * (value.ndim - 1)), final[key], value)
+
+    return [
+        {"time": t, "wind": w, "wind_model": wind_model, "rotor_speeds": rs, "altitude": z, "termination": why,
+         "TimeLimit.truncated": tl}
+        for t, w, rs, z, why, tl in zip(column("time").tolist(), list(column("wind")), list(column("rotor_speeds")),
+                                         column("altitude").tolist(), column("termination").tolist(),
+                                         time_limit.tolist())
+    ]

@@ -31,10 +31,8 @@ def assert_same_step(a, b, t):
     np.testing.assert_array_equal(done_a, done_b, err_msg=f"done, step {t}")
     assert obs_a.dtype == obs_b.dtype and rew_a.dtype == rew_b.dtype and done_a.dtype == done_b.dtype
     for i, (ia, ib) in enumerate(zip(info_a, info_b)):
-        # every key the adapter reports is the single env's, with the same value; the single env's
-        # altitude / rotor_speeds are not in QuadHoverVectorEnv's info (yet), so not here either
-        assert set(ia) <= set(ib), (t, i, set(ia) - set(ib))
-        assert set(ib) - set(ia) <= {"altitude", "rotor_speeds"}, (t, i)
+        # the adapter reports exactly the single env's keys (+ DummyVecEnv's), with the same values
+        assert set(ia) == set(ib), (t, i, set(ia) ^ set(ib))
         for key in ia:
             np.testing.assert_array_equal(ia[key], ib[key], err_msg=f"info[{key!r}], env {i}, step {t}")
             assert type(ia[key]) is type(ib[key]), (key, type(ia[key]), type(ib[key]))
