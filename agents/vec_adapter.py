@@ -208,18 +208,15 @@ def _per_env_infos(info: dict[str, Any], done: np.ndarray, time_limit: np.ndarra
     This runs once per env per step, so it builds each dict as one literal (a profile at 1024 envs
     had the generic ``dict(zip(keys, values))`` as the largest cost of the adapter).
     """
-    final = info.get("final_info")
-
-    def column(key: str) -> np.ndarray:
-        value = info[key]
-        if final is None:
-            return value
-        return np.where(done.reshape(-1, *[1] * (value.ndim - 1)), final[key], value)
-
-    return [
+    infos = [
         {"time": t, "wind": w, "wind_model": wind_model, "rotor_speeds": rs, "altitude": z, "termination": why,
          "TimeLimit.truncated": tl}
-        for t, w, rs, z, why, tl in zip(column("time").tolist(), list(column("wind")), list(column("rotor_speeds")),
-                                         column("altitude").tolist(), column("termination").tolist(),
-                                         time_limit.tolist())
+        for t, w, rs, z, why, tl in zip(info["time"].tolist(), list(info["wind"]), list(info["rotor_speeds"]),
+                                         info["altitude"].tolist(), info["termination"].tolist(), time_limit.tolist())
     ]
+    final = info.get("final_info")
+    if final is not None:
+        for j in np.flatnonzero(done):
+            infos[j].update(time=float(final["time"][j]), wind=final["wind"][j], rotor_speeds=final["rotor_speeds"][j],
+                            altitude=float(final["altitude"][j]), termination=str(final["termination"][j]))
+    return infos

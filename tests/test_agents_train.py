@@ -78,6 +78,27 @@ def test_train_writes_loadable_outputs_and_resume_continues(tmp_path):
     assert list(np.load(out / "evaluations.npz")["timesteps"]) == [512, 1024, 1536]
 
 
+def test_sac_trains_and_its_model_flies_through_the_evaluation_harness(tmp_path):
+    from stable_baselines3 import SAC
+
+    from agents.policies import load_sb3_policy
+    from quadhover_env.rollout import rollout
+
+    out = tmp_path / "sac"
+    code = main(["train", "--algo", "sac", "--scenario", "hover", "--timesteps", "400", "--seed", "1",
+                 "--out", str(out), "--learning-starts", "100", "--buffer-size", "1000", "--eval-freq", "0",
+                 "--checkpoint-freq", "0", "--n-envs", "4", "--batch-size", "32", "--net-arch", "8",
+                 "--no-progress-bar", "--verbose", "0"])
+    assert code == 0
+    model = SAC.load(out / "model.zip", device="cpu")
+    assert model.num_timesteps == 400
+    assert model.learning_starts == 100 and model.batch_size == 32
+    assert json.loads((out / "config.json").read_text())["algo"] == "sac"
+    trajectory = rollout(load_sb3_policy(out / "model.zip"), "hover", [0, 1], max_steps=50)
+    assert trajectory.states.shape == (2, trajectory.length.max() + 1, 12) and 0 < trajectory.length.max() <= 50
+    assert np.isfinite(trajectory.states[0, : trajectory.length[0] + 1]).all()
+
+
 def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
