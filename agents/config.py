@@ -81,7 +81,9 @@ class TrainConfig:
     n_envs: int = 20
     """Parallel envs, all stepped by one kernel call per scenario; 20 = 4 per scenario for 'all'.
     More envs make rollouts cheaper per sample, but the 10 gradient epochs (~55 us per sample)
-    then dominate (benchmarks/bench_train.py), and each update sees n_steps * n_envs samples."""
+    then dominate (benchmarks/bench_train.py), and each update sees n_steps * n_envs samples.
+    512 envs x 128 steps with 2 epochs x 2048 ran 8.7x more env-steps/s but needed 2-8 M steps
+    (20-98 s) to beat the fuzzy controller on the gust, against 350 k (45 s) for these defaults."""
     out: str = ""
     """Output directory (default runs/<algo>_<scenario>_s<seed>); created if missing."""
     resume: str = ""
@@ -153,10 +155,6 @@ class TrainConfig:
     """Show SB3's progress bar (needs tqdm and rich; silently off if missing or not a terminal)."""
     verbose: int = 1
     """0: quiet, 1: one line per evaluation, 2: also SB3's training tables."""
-
-
-SUBCOMMAND_CONFIGS: dict[str, type] = {"train": TrainConfig}
-"""Subcommand name -> its config dataclass (the lead adds evaluate / compare here and in cli.py)."""
 
 
 def field_docs(cls: type) -> dict[str, str]:

@@ -1,6 +1,8 @@
 """Wall time from scratch to the first PPO checkpoint that beats the paper-literal fuzzy controller on `gust`.
 
     python benchmarks/bench_time_to_beat.py [--timesteps 400000] [--checkpoint-every 20000] [--seed 0]
+    python benchmarks/bench_time_to_beat.py --n-envs 512 --n-steps 128 --batch-size 2048 --n-epochs 2 \
+        --learning-rate 6e-4 --timesteps 10000000 --checkpoint-every 1000000     # the many-env setting
 
 Trains ``quadhover train`` with its defaults (``--scenario all``: PPO trained on ``gust`` alone,
 where all 20 envs start identically on the ground, crashed every evaluation up to 300 k steps,
@@ -42,13 +44,19 @@ def main() -> None:
     parser.add_argument("--checkpoint-every", type=int, default=20_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scenario", default="all", help="training scenario(s), as for quadhover train")
+    for name in ("n_envs", "n_steps", "batch_size", "n_epochs", "learning_rate"):
+        default = getattr(TrainConfig, name)
+        parser.add_argument(f"--{name.replace('_', '-')}", type=type(default), default=default,
+                            help=f"as for quadhover train (default {default})")
     args = parser.parse_args()
 
     fuzzy = gust_score(make_policy("fuzzy"))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         cfg = TrainConfig(scenario=args.scenario, timesteps=args.timesteps, seed=args.seed, out=str(out),
-                          checkpoint_freq=args.checkpoint_every, eval_freq=0, progress_bar=False, verbose=0)
+                          checkpoint_freq=args.checkpoint_every, eval_freq=0, progress_bar=False, verbose=0,
+                          n_envs=args.n_envs, n_steps=args.n_steps, batch_size=args.batch_size,
+                          n_epochs=args.n_epochs, learning_rate=args.learning_rate)
         start = time.time()
         run_train(cfg)
         total = time.time() - start

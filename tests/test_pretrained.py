@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 
 import pytest
@@ -18,6 +19,9 @@ def test_shipped_files_are_small_and_have_provenance():
     prov = json.loads((PRETRAINED_DIR / "PROVENANCE.json").read_text())
     assert prov["command"].startswith("quadhover train --algo ppo")
     assert {"torch", "stable_baselines3", "gymnasium", "numpy"} <= set(prov["library_versions"])
+    for name, digest in prov["sha256"].items():  # the provenance describes the very files shipped
+        assert hashlib.sha256((PRETRAINED_DIR / name).read_bytes()).hexdigest() == digest, name
+    assert set(prov["sha256"]) == {p.name for p in PRETRAINED_DIR.iterdir()} - {"PROVENANCE.json"}
 
 
 def test_pretrained_beats_the_paper_fuzzy_controller_on_the_gust():
