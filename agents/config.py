@@ -83,7 +83,7 @@ class TrainConfig:
     More envs make rollouts cheaper per sample, but the 10 gradient epochs (~55 us per sample)
     then dominate (benchmarks/bench_train.py), and each update sees n_steps * n_envs samples.
     512 envs x 128 steps with 2 epochs x 2048 ran 8.7x more env-steps/s but needed 2-8 M steps
-    (20-98 s) to beat the fuzzy controller on the gust, against 350 k (45 s) for these defaults."""
+    (27-95 s, seeds 0-1) to beat the fuzzy controller on the gust; these defaults 350-650 k (45-74 s)."""
     out: str = ""
     """Output directory (default runs/<algo>_<scenario>_s<seed>); created if missing."""
     resume: str = ""

@@ -22,8 +22,8 @@
 #   log_std_init -1  std 0.37 in action units; SB3's default std 1 flips the vehicle within ~0.3 s.
 #   learning_rate    1e-3 was no faster than 3e-4.
 #   many envs        512 envs x 128 steps, 2 epochs x 2048, lr 6e-4: 8.7x more env-steps/s, but it
-#                    needed 2-8 M steps (20-98 s) to beat the fuzzy controller on the gust, vs 350 k
-#                    (45 s) here; with 1 epoch, or 32-step rollouts, it learned to sit on the ground.
+#                    needed 2-8 M steps (27-95 s) to beat the fuzzy controller on the gust, vs
+#                    350-650 k (45-74 s) here; with 1 epoch, or 32-step rollouts, it learned to sit on the ground.
 QuadHover-v0:
   n_envs: 20
   n_timesteps: !!float 1e6
