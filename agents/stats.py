@@ -1,11 +1,13 @@
-"""Interquartile mean with a 95 % stratified percentile-bootstrap interval (rliable's recipe, in numpy).
+"""Interquartile mean with a 95 % stratified percentile-bootstrap interval (rliable's recipe, by scipy).
 
 IQM: the mean of the middle 50 % of the values (``scipy.stats.trim_mean(x, 0.25)``), robust to a
-few outlying episodes. The interval resamples episodes with replacement *within each stratum*
-(scenario), ``n_boot`` times, and takes the 2.5 and 97.5 percentiles of the resampled IQMs. With
-one stratum it is the plain percentile bootstrap. NaN values (undefined metric) are dropped; inf
-values (never settled, never recovered) are kept and make the IQM inf only if they reach the middle
-half.
+few outlying episodes. The interval is ``scipy.stats.bootstrap`` with ``method="percentile"``: with
+several samples (strata: scenarios) scipy resamples each one independently, with replacement and
+at its own size, which is rliable's stratified bootstrap; with one stratum it is the plain
+percentile bootstrap. ``n_boot`` resamples, the 2.5 and 97.5 percentiles of the resampled IQMs.
+NaN values (undefined metric) are dropped; inf values (never settled, never recovered) are kept and
+make the IQM inf only if they reach the middle half (then the interval's ends are order statistics
+of the resampled IQMs, which may be inf).
 """
 
 from __future__ import annotations
@@ -33,19 +35,32 @@ def iqm(values: np.ndarray, axis: int = -1) -> np.ndarray:
 
 def stratified_iqm_ci(strata: Sequence[np.ndarray], n_boot: int = 2000, seed: int = 0, level: float = 0.95):
     """(IQM, low, high) of the pooled finite-or-inf values of ``strata`` (one array per scenario)."""
-    clean = [np.asarray(s, dtype=np.float64) for s in strata]
+    from scipy import stats
+
+    clean = [np.asarray(s, dtype=np.float64).ravel() for s in strata]
     clean = [s[~np.isnan(s)] for s in clean]
     clean = [s for s in clean if s.size]
     if not clean:
         return np.nan, np.nan, np.nan
-    point = float(iqm(np.concatenate(clean)))
-    rng = np.random.default_rng(seed)
-    samples = [s[rng.integers(0, s.size, size=(n_boot, s.size))] for s in clean]
-    boot = iqm(np.concatenate(samples, axis=1), axis=1)
-    alpha = (1.0 - level) / 2.0
-    finite = boot[np.isfinite(boot)]
-    if finite.size < boot.size:  # some resamples put inf in the middle half
-        low = float(np.quantile(np.where(np.isfinite(boot), boot, np.inf), alpha, method="lower"))
-        high = float(np.quantile(np.where(np.isfinite(boot), boot, np.inf), 1 - alpha, method="higher"))
-        return point, low, high
-    return point, float(np.quantile(boot, alpha)), float(np.quantile(boot, 1 - alpha))
+    pooled = np.concatenate(clean)
+    point = float(iqm(pooled))
+    if np.all(pooled == pooled[0]):  # every resample is the same: scipy would warn of a degenerate distribution
+        return point, point, point
+    # a stratum of one value is the same in every resample (scipy needs two or more to resample)
+    varying = tuple(s for s in clean if s.size > 1)
+    fixed = [s for s in clean if s.size == 1]
+
+    def pooled_iqm(*samples, axis=-1):
+        parts = list(samples) + [np.broadcast_to(f, (*samples[0].shape[:-1], 1)) for f in fixed]
+        return iqm(np.concatenate(parts, axis=-1), axis=-1)
+
+    if not varying:
+        return point, point, point
+    with np.errstate(invalid="ignore"):
+        res = stats.bootstrap(varying, pooled_iqm, n_resamples=n_boot, confidence_level=level, method="percentile",
+                              vectorized=True, axis=-1, rng=np.random.default_rng(seed))
+    boot = res.bootstrap_distribution
+    if np.isfinite(boot).all():
+        return point, float(res.confidence_interval.low), float(res.confidence_interval.high)
+    alpha = (1.0 - level) / 2.0  # some resamples put inf in the middle half: order statistics, no interpolation
+    return point, float(np.quantile(boot, alpha, method="lower")), float(np.quantile(boot, 1 - alpha, method="higher"))

@@ -51,6 +51,25 @@ def test_stratified_bootstrap_keeps_strata_sizes():
     assert lo == hi == v == pytest.approx(iqm(np.concatenate([a, b])))
 
 
+def test_bootstrap_interval_covers_the_true_iqm_about_95_percent_of_the_time():
+    # N(0, 1) has IQM 0; the percentile bootstrap of 20 values slightly under-covers (~92 %)
+    rng = np.random.default_rng(1)
+    covered = [lo <= 0.0 <= hi for _, lo, hi in
+               (stratified_iqm_ci([rng.normal(size=20)], n_boot=500, seed=k) for k in range(200))]
+    assert 0.85 <= np.mean(covered) <= 0.99
+
+
+def test_bootstrap_keeps_infinite_values_and_single_value_strata():
+    never = np.r_[np.full(12, np.inf), np.arange(8.0)]  # most episodes never settle: the IQM is inf
+    v, lo, hi = stratified_iqm_ci([never])
+    assert v == hi == np.inf and lo <= hi
+    few = np.r_[np.full(2, np.inf), np.arange(18.0)]  # two outliers stay outside the middle half
+    v, lo, hi = stratified_iqm_ci([few])
+    assert np.isfinite([v, lo, hi]).all() and lo <= v <= hi
+    v, lo, hi = stratified_iqm_ci([np.array([5.0]), np.arange(20.0)])
+    assert v == pytest.approx(iqm(np.r_[5.0, np.arange(20.0)])) and lo <= v <= hi
+
+
 def test_every_policy_meets_identical_episodes():
     seeds = [3, 4, 5]
     runs = [rollout(make_policy(name), "turbulence", seeds, max_steps=50) for name in ("fuzzy", "lqr")]
@@ -74,12 +93,12 @@ def test_rollout_records_crash_and_length():
 def test_evaluate_writes_scorecards_and_trajectories(tmp_path):
     cfg = EvaluateConfig(policy="lqr", scenario="gust", episodes=2, seed=5, out=str(tmp_path / "ev"))
     scores = run_evaluate(cfg)
-    rows = list(csv.DictReader(open(tmp_path / "ev" / "scorecard.csv")))
+    rows = list(csv.DictReader((tmp_path / "ev" / "scorecard.csv").read_text().splitlines()))
     assert [int(r["seed"]) for r in rows] == [5, 6]
     assert float(rows[0]["gust_peak_deviation"]) == pytest.approx(scores["gust_peak_deviation"][0])
-    assert json.load(open(tmp_path / "ev" / "config.json"))["policy"] == "lqr"
-    data = np.load(tmp_path / "ev" / "trajectories.npz")
-    assert data["states"].shape == (2, 3001, 12)
+    assert json.loads((tmp_path / "ev" / "config.json").read_text())["policy"] == "lqr"
+    with np.load(tmp_path / "ev" / "trajectories.npz") as data:
+        assert data["states"].shape == (2, 3001, 12)
     assert not list((tmp_path / "ev").glob(".*"))  # no temporary files left behind
 
 
