@@ -75,7 +75,7 @@ def summarize(results: dict, policies: list[str], scenarios: list[str], n_boot: 
 
 def markdown(summary: dict, policies: list[str], episodes: int) -> str:
     units = {m.key: m.unit for m in METRICS}
-    lines = [f"IQM [95 % stratified-bootstrap CI] over {episodes} seeded episodes per scenario "
+    lines = [f"IQM [95 % percentile-bootstrap CI, scipy.stats.bootstrap] over {episodes} seeded episodes per scenario "
              "(identical episodes for every policy); `crashed` counts episodes.", ""]
     for scen, table in summary.items():
         lines += [f"### {scen}", "", "| metric | " + " | ".join(policies) + " |",

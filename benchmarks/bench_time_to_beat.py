@@ -1,6 +1,6 @@
 """Wall time from scratch to the first PPO checkpoint that beats the paper-literal fuzzy controller on `gust`.
 
-    python benchmarks/bench_time_to_beat.py [--timesteps 400000] [--checkpoint-every 20000] [--seed 0]
+    python benchmarks/bench_time_to_beat.py [--timesteps 500000] [--checkpoint-every 20000] [--seed 0]
     python benchmarks/bench_time_to_beat.py --n-envs 512 --n-steps 128 --batch-size 2048 --n-epochs 2 \
         --learning-rate 6e-4 --timesteps 10000000 --checkpoint-every 1000000     # the many-env setting
 

@@ -52,7 +52,7 @@ def test_stratified_bootstrap_keeps_strata_sizes():
 
 
 def test_bootstrap_interval_covers_the_true_iqm_about_95_percent_of_the_time():
-    # N(0, 1) has IQM 0; the percentile bootstrap of 20 values slightly under-covers (~92 %)
+    # N(0, 1) has IQM 0; a 95 % percentile-bootstrap interval of 20 values should cover it ~95 % of the time
     rng = np.random.default_rng(1)
     covered = [lo <= 0.0 <= hi for _, lo, hi in
                (stratified_iqm_ci([rng.normal(size=20)], n_boot=500, seed=k) for k in range(200))]
@@ -62,12 +62,15 @@ def test_bootstrap_interval_covers_the_true_iqm_about_95_percent_of_the_time():
 def test_bootstrap_keeps_infinite_values_and_single_value_strata():
     never = np.r_[np.full(12, np.inf), np.arange(8.0)]  # most episodes never settle: the IQM is inf
     v, lo, hi = stratified_iqm_ci([never])
-    assert v == hi == np.inf and lo <= hi
+    assert v == hi == np.inf and not np.isnan(lo)
     few = np.r_[np.full(2, np.inf), np.arange(18.0)]  # two outliers stay outside the middle half
     v, lo, hi = stratified_iqm_ci([few])
     assert np.isfinite([v, lo, hi]).all() and lo <= v <= hi
-    v, lo, hi = stratified_iqm_ci([np.array([5.0]), np.arange(20.0)])
-    assert v == pytest.approx(iqm(np.r_[5.0, np.arange(20.0)])) and lo <= v <= hi
+    # a one-value stratum takes part in every resample: an outlier there shifts the whole interval
+    v, lo, hi = stratified_iqm_ci([np.array([100.0]), np.arange(20.0)])
+    _, lo_without, hi_without = stratified_iqm_ci([np.arange(20.0)])
+    assert v == pytest.approx(iqm(np.r_[100.0, np.arange(20.0)])) and lo <= v <= hi
+    assert lo > lo_without and hi > hi_without
 
 
 def test_every_policy_meets_identical_episodes():

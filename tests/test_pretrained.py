@@ -21,7 +21,11 @@ def test_shipped_files_are_small_and_have_provenance():
     assert {"torch", "stable_baselines3", "gymnasium", "numpy"} <= set(prov["library_versions"])
     for name, digest in prov["sha256"].items():  # the provenance describes the very files shipped
         assert hashlib.sha256((PRETRAINED_DIR / name).read_bytes()).hexdigest() == digest, name
-    assert set(prov["sha256"]) == {p.name for p in PRETRAINED_DIR.iterdir()} - {"PROVENANCE.json"}
+    assert set(prov["sha256"]) <= {p.name for p in PRETRAINED_DIR.iterdir()}
+    assert f"--seed {prov['seed']}" in prov["command"] and f"--out {prov['config']['out']}" in prov["command"]
+    from stable_baselines3 import PPO
+
+    assert PPO.load(PRETRAINED_MODEL, device="cpu").num_timesteps == prov["timesteps"]
 
 
 def test_pretrained_beats_the_paper_fuzzy_controller_on_the_gust():

@@ -30,6 +30,11 @@ def assert_same_step(a, b, t):
     np.testing.assert_array_equal(rew_a, rew_b, err_msg=f"reward, step {t}")
     np.testing.assert_array_equal(done_a, done_b, err_msg=f"done, step {t}")
     assert obs_a.dtype == obs_b.dtype and rew_a.dtype == rew_b.dtype and done_a.dtype == done_b.dtype
+    assert_same_infos(info_a, info_b, t)
+
+
+def assert_same_infos(info_a, info_b, t):
+    assert len(info_a) == len(info_b)
     for i, (ia, ib) in enumerate(zip(info_a, info_b)):
         # the adapter reports exactly the single env's keys (+ DummyVecEnv's), with the same values
         assert set(ia) == set(ib), (t, i, set(ia) ^ set(ib))
@@ -43,6 +48,7 @@ def test_matches_dummy_vec_env_with_time_limits_and_crashes():
     dummy = dummy_like(adapter)
     assert adapter.seed(7) == dummy.seed(7)
     np.testing.assert_array_equal(adapter.reset(), dummy.reset())
+    assert_same_infos(adapter.reset_infos, dummy.reset_infos, "reset")
     rng = np.random.default_rng(0)
     seen_truncation = seen_crash = seen_reset_obs = False
     for t in range(250):
@@ -52,6 +58,7 @@ def test_matches_dummy_vec_env_with_time_limits_and_crashes():
         actions = np.clip(actions, -1, 1)  # as SB3 clips before stepping
         a, b = adapter.step(actions), dummy.step(actions)
         assert_same_step(a, b, t)
+        assert_same_infos(adapter.reset_infos, dummy.reset_infos, t)  # the reset info of each autoreset
         for i in np.flatnonzero(a[2]):
             assert a[3][i]["TimeLimit.truncated"] == (a[3][i]["termination"] == "")
             seen_truncation |= a[3][i]["TimeLimit.truncated"]
