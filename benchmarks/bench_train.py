@@ -89,12 +89,14 @@ def make_base(kind: str, scenario: str, n_envs: int):
 def measure(kind: str, scenario: str, n_envs: int, rollouts: int, cfg: TrainConfig) -> dict[str, float]:
     """env-steps/s of PPO.learn over ``rollouts`` rollouts, total and rollout phase only."""
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.train import algo_kwargs, policy_kwargs
 
     env = VecNormalize(VecMonitor(make_base(kind, scenario, n_envs)), gamma=cfg.gamma, norm_reward=cfg.norm_reward)
     model = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs=policy_kwargs(cfg), **algo_kwargs(cfg))
+    model.set_logger(Logger(None, []))  # no log files (SB3's default makes an SB3-<time> folder in /tmp)
     per_rollout = cfg.n_steps * n_envs
     model.learn(per_rollout)  # warm-up
     gradient_time = 0.0
