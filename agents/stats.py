@@ -49,13 +49,13 @@ def stratified_iqm_ci(strata: Sequence[np.ndarray], n_boot: int = 2000, seed: in
     # a stratum of one value is the same in every resample (scipy needs two or more to resample)
     varying = tuple(s for s in clean if s.size > 1)
     fixed = [s for s in clean if s.size == 1]
+    if not varying:
+        return point, point, point
 
     def pooled_iqm(*samples, axis=-1):
         parts = list(samples) + [np.broadcast_to(f, (*samples[0].shape[:-1], 1)) for f in fixed]
         return iqm(np.concatenate(parts, axis=-1), axis=-1)
 
-    if not varying:
-        return point, point, point
     with np.errstate(invalid="ignore"):
         res = stats.bootstrap(varying, pooled_iqm, n_resamples=n_boot, confidence_level=level, method="percentile",
                               vectorized=True, axis=-1, rng=np.random.default_rng(seed))

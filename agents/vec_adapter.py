@@ -34,6 +34,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from quadhover_env import Scenario
+from quadhover_env.env import vehicle_info
 from quadhover_env.vector_env import QuadHoverVectorEnv
 
 from .config import ALL_SCENARIOS, parse_scenarios, split_evenly
@@ -83,7 +84,7 @@ class QuadHoverSB3VecEnv(VecEnv):
         for venv, sl in zip(self.vector_envs, self.slices):
             obs[sl] = _reset_keeping_streams(venv, self._seeds[sl])
             for j in range(sl.stop - sl.start):
-                self.reset_infos[sl.start + j] = _reset_info(venv, j)
+                self.reset_infos[sl.start + j] = vehicle_info(venv.sim, j)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -105,7 +106,7 @@ class QuadHoverSB3VecEnv(VecEnv):
             chunk = _per_env_infos(info, done, truncated & ~terminated, venv.scenario.wind.name)
             for j in np.flatnonzero(done):
                 chunk[j]["terminal_observation"] = info["final_obs"][j].copy()
-                self.reset_infos[sl.start + j] = _reset_info(venv, j)
+                self.reset_infos[sl.start + j] = vehicle_info(venv.sim, j)
             infos += chunk
         return obs, rewards, dones, infos
 
@@ -198,13 +199,6 @@ def _reset_keeping_streams(venv: QuadHoverVectorEnv, seeds: Sequence[int | None]
             rngs[j] = seeding.np_random(int(s))[0]
     venv.sim.reset(np.arange(venv.num_envs), rngs)
     return venv.sim.obs.copy()
-
-
-def _reset_info(venv: QuadHoverVectorEnv, j: int) -> dict[str, Any]:
-    """The info the single env's ``reset()`` returns, for copy ``j`` just reset (DummyVecEnv's ``reset_infos``)."""
-    sim = venv.sim
-    return {"time": float(sim.steps[j]) * sim.dt, "wind": sim.wind[j].copy(), "wind_model": venv.scenario.wind.name,
-            "rotor_speeds": sim.rotor_speeds[j].copy(), "altitude": -float(sim.state[j, 2]), "termination": ""}
 
 
 def _per_env_infos(info: dict[str, Any], done: np.ndarray, time_limit: np.ndarray, wind_model: str) -> list[dict]:

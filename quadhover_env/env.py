@@ -141,15 +141,7 @@ class QuadHoverEnv(gym.Env):
         return self.sim.obs[0].copy(), float(self.sim.reward[0]), code != 0, False, info
 
     def _info(self, termination: str = "") -> dict[str, Any]:
-        sim = self.sim
-        return {
-            "time": float(sim.steps[0]) * sim.dt,
-            "wind": sim.wind[0].copy(),
-            "wind_model": self.scenario.wind.name,
-            "rotor_speeds": sim.rotor_speeds[0].copy(),
-            "altitude": -float(sim.state[0, 2]),
-            "termination": termination,
-        }
+        return vehicle_info(self.sim, 0, termination)
 
     def _record(self) -> None:
         if self._renderer is None:
@@ -187,3 +179,15 @@ def make_env(scenario: str | Scenario = "hover", **kwargs) -> gym.Env:
     """
     env = QuadHoverEnv(scenario=scenario, **kwargs)
     return gym.wrappers.TimeLimit(env, max_episode_steps=env.scenario.max_episode_steps)
+
+
+def vehicle_info(sim: HoverSimulator, i: int, termination: str = "") -> dict[str, Any]:
+    """The single env's ``info`` for vehicle ``i`` of ``sim`` (also the SB3 adapter's ``reset_infos``)."""
+    return {
+        "time": float(sim.steps[i]) * sim.dt,
+        "wind": sim.wind[i].copy(),
+        "wind_model": sim.scenario.wind.name,
+        "rotor_speeds": sim.rotor_speeds[i].copy(),
+        "altitude": -float(sim.state[i, 2]),
+        "termination": termination,
+    }
