@@ -4,6 +4,8 @@
     import quadhover_env  # registers QuadHover-v0
 
     env = gym.make("QuadHover-v0", scenario="gust")
+    env = gym.make("QuadHover-v0", scenario="turbulence", vehicle="realistic", randomize="realistic",
+                   action_history=4)    # a real vehicle: motor lag, delay, noise, wind moments, domain randomisation
 
 Importing this package does not import torch.
 """
@@ -12,16 +14,21 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from . import wind
 from .params import QuadParams
+from .randomization import RANDOMIZATIONS, Randomization, Range, get_randomization
 from .scenarios import SCENARIOS, Scenario, get_scenario
 from .state import N_STATE, S
+from .vehicle import VEHICLES, RotorAero, SensorNoise, Vehicle, get_vehicle
 
 __version__ = "0.1.0"
 ENV_ID = "QuadHover-v0"
 
 __all__ = [
     "ENV_ID", "N_STATE", "S", "SCENARIOS", "QuadParams", "Scenario", "get_scenario",
-    "QuadHoverEnv", "QuadHoverVectorEnv",
+    "VEHICLES", "Vehicle", "SensorNoise", "RotorAero", "get_vehicle",
+    "RANDOMIZATIONS", "Randomization", "Range", "get_randomization",
+    "QuadHoverEnv", "QuadHoverVectorEnv", "wind",
 ]
 
 

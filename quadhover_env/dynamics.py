@@ -47,7 +47,8 @@ import numpy as np
 from .params import QuadParams
 from .state import N_ROTORS, N_STATE, S
 
-__all__ = ["rotor_wrench", "air_drag", "rigid_body_rates", "state_derivative", "rk4_step"]
+__all__ = ["rotor_wrench", "air_drag", "rigid_body_rates", "motor_response", "rotor_aero_wrench", "state_derivative",
+           "rk4_step"]
 
 
 def rotor_wrench(w1, w2, w3, w4, b, d, k):
@@ -63,6 +64,66 @@ def rotor_wrench(w1, w2, w3, w4, b, d, k):
 def air_drag(vx, vy, vz, wind_x, wind_y, wind_z, cx, cy, cz):
     """Linear aerodynamic drag, world frame: F = diag(cx, cy, cz) (v_wind - v), in N."""
     return cx * (wind_x - vx), cy * (wind_y - vy), cz * (wind_z - vz)
+
+
+def motor_response(omega0, command, alpha):
+    """First-order motor lag, solved exactly: the speed a time t after ``omega0`` under a held ``command``.
+
+    tau omega' = command - omega  gives  omega(t) = command + (omega0 - command) alpha,  alpha = exp(-t / tau)
+    (alpha = 0: an instant motor). A convex combination, so it never leaves [0, omega_max].
+    """
+    return command + (omega0 - command) * alpha
+
+
+def rotor_aero_wrench(phi, theta, psi, vx, vy, vz, p, q, r, wind_x, wind_y, wind_z, w1, w2, w3, w4,
+                      d, hub_height, k_d, k_z, k_flap):
+    r"""Rotor drag (H force) and blade-flapping moment from the air-relative velocity (RotorPy's form).
+
+    Per rotor i at body position r_i (FRD: rotor 1 (0, -d, -h), 2 (-d, 0, -h), 3 (0, d, -h),
+    4 (d, 0, -h), h = ``hub_height`` above the centre of mass), with the hub's air-relative velocity
+    v_i = R^T (v - v_wind) + omega x r_i and rotor speed w_i:
+
+        H_i = -w_i diag(k_d, k_d, k_z) v_i              rotor drag, at the hub
+        M_i = r_i x H_i - k_flap w_i (v_i x e3)         its moment, plus blade flapping
+
+    RotorPy (``Multirotor.compute_body_wrench``) writes the same terms in its z-up body frame; here
+    e3 is the body z axis pointing down, which gives the physical sign of blade flapping: the disc
+    tilts away from the relative wind, so air coming from ahead pitches the nose up (M_y > 0 in FRD).
+    With a level vehicle in a headwind U (v - v_wind = (U, 0, 0)) and equal rotor speeds w:
+    F = (-4 w k_d U, 0, 0), M = (0, 4 w U (h k_d + k_flap), 0).
+
+    Returns the world-frame force (fx, fy, fz), N, and the body moment (mx, my, mz), N.m.
+    """
+    sphi, cphi = np.sin(phi), np.cos(phi)
+    sth, cth = np.sin(theta), np.cos(theta)
+    spsi, cpsi = np.sin(psi), np.cos(psi)
+    # rows of R (body -> world), R = Rz(psi) Ry(theta) Rx(phi)
+    r00, r01, r02 = cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi
+    r10, r11, r12 = cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi
+    r20, r21, r22 = -sth, sphi * cth, cphi * cth
+    ax, ay, az = vx - wind_x, vy - wind_y, vz - wind_z
+    ub = r00 * ax + r10 * ay + r20 * az  # R^T (v - v_wind)
+    vb = r01 * ax + r11 * ay + r21 * az
+    wb = r02 * ax + r12 * ay + r22 * az
+    rz = -hub_height
+    rxs = (0.0 * d, -d, 0.0 * d, d)  # rotors 1..4 (see the module diagram)
+    rys = (-d, 0.0 * d, d, 0.0 * d)
+    ws = (w1, w2, w3, w4)
+    fbx = fby = fbz = mx = my = mz = 0.0 * ub
+    for i in range(4):
+        rx, ry, w = rxs[i], rys[i], ws[i]
+        hvx = ub + q * rz - r * ry  # the hub's air-relative velocity: body airspeed + omega x r
+        hvy = vb + r * rx - p * rz
+        hvz = wb + p * ry - q * rx
+        hx, hy, hz = -w * k_d * hvx, -w * k_d * hvy, -w * k_z * hvz
+        fbx, fby, fbz = fbx + hx, fby + hy, fbz + hz
+        mx = mx + ry * hz - rz * hy - k_flap * w * hvy  # r x H - k_flap w (v x e3)
+        my = my + rz * hx - rx * hz + k_flap * w * hvx
+        mz = mz + rx * hy - ry * hx
+    fx = r00 * fbx + r01 * fby + r02 * fbz
+    fy = r10 * fbx + r11 * fby + r12 * fbz
+    fz = r20 * fbx + r21 * fby + r22 * fbz
+    return fx, fy, fz, mx, my, mz
 
 
 def rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y, tau_z, fx, fy, fz, m, g, ix, iy, iz):

@@ -9,9 +9,11 @@ import numpy as np
 from gymnasium import spaces as gym_spaces
 
 from .params import QuadParams
+from .randomization import Randomization
 from .scenarios import Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
-from .spaces import N_ACTION, OBS_HIGH, OBS_LOW, TERMINATION_REASONS
+from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
+from .vehicle import Vehicle
 
 
 class QuadHoverEnv(gym.Env):
@@ -40,8 +42,9 @@ class QuadHoverEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(low, high, (12,), float32)``; values are clipped to the bounds (the episode ends before a
-    bound is passed, except the angles, which are wrapped or end the episode at 1 rad).
+    ``Box(low, high, (12 + 4 k,), float32)``; values are clipped to the bounds (the episode ends before a
+    bound is passed, except the angles, which are wrapped or end the episode at 1 rad). With a
+    sensor model (``vehicle="realistic"``) these are the *measured* values: true + bias + noise.
 
     | Num | Observation                         | Min   | Max  | Unit  |
     |-----|-------------------------------------|-------|------|-------|
@@ -57,6 +60,11 @@ class QuadHoverEnv(gym.Env):
     | 9   | body roll rate p                    | -20   | 20   | rad/s |
     | 10  | body pitch rate q                   | -20   | 20   | rad/s |
     | 11  | body yaw rate r                     | -20   | 20   | rad/s |
+    | 12+4j .. 15+4j | action of j + 1 steps ago (``action_history=k``, j < k) | -1 | 1 | |
+
+    The action history (off by default, k = 0) holds the policy's last k actions, clipped to [-1, 1],
+    newest first; at an episode start it is filled with the action of the motors' initial speed
+    (motors off on the ground, hover speed for a start in the air).
 
     ## Rewards
 
@@ -80,16 +88,26 @@ class QuadHoverEnv(gym.Env):
 
     ## Arguments
 
-    ``gym.make("QuadHover-v0", scenario="hover", params=None, render_mode=None, substeps=1)``
+    ``gym.make("QuadHover-v0", scenario="hover", vehicle=None, randomize=None, action_history=0,
+    params=None, render_mode=None, substeps=1)``
 
     * ``scenario``: a name (``hover``, ``gust``, ``cosine_gust``, ``turbulence``, ``tilted``) or a
       :class:`~quadhover_env.scenarios.Scenario`.
-    * ``params``: :class:`~quadhover_env.params.QuadParams` (default: the paper's Table 1).
+    * ``vehicle``: ``"ideal"`` (the paper's vehicle, the default), ``"realistic"`` (motor lag, delay,
+      sensor noise, rotor drag and flapping moments) or a :class:`~quadhover_env.vehicle.Vehicle`;
+      see :mod:`quadhover_env.vehicle`. The scenario's own ``vehicle`` is used if this is None.
+    * ``randomize``: domain randomisation, a vehicle drawn per episode from the seed stream: a name
+      (``"realistic"``), a dict or a :class:`~quadhover_env.randomization.Randomization`; the drawn
+      vehicle is ``info["vehicle"]`` at reset.
+    * ``action_history``: append the last k actions to the observation (0: off).
+    * ``params``: :class:`~quadhover_env.params.QuadParams` replacing the vehicle's (default: its own).
     * ``render_mode``: ``"rgb_array"`` (H x W x 3 uint8: side view and altitude trace) or ``"human"``.
     * ``substeps``: RK4 sub-steps per 10 ms control step.
 
     ``info`` holds ``time`` (s), ``wind`` (m/s, world frame), ``wind_model`` (its name),
-    ``rotor_speeds`` (rad/s), ``altitude`` (m) and ``termination`` (reason or "").
+    ``rotor_speeds`` (the actual, lagged rotor speeds, rad/s), ``altitude`` (the true altitude, m)
+    and ``termination`` (reason or ""); at reset also ``vehicle`` (a dict of every number of the
+    vehicle of this episode, see :meth:`~quadhover_env.vehicle.Vehicle.describe`).
 
     ## Version History
 
@@ -104,15 +122,19 @@ class QuadHoverEnv(gym.Env):
         params: QuadParams | None = None,
         render_mode: str | None = None,
         substeps: int = SUBSTEPS,
+        vehicle: str | Vehicle | None = None,
+        randomize: str | dict | Randomization | None = None,
+        action_history: int = 0,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.scenario = get_scenario(scenario)
-        self.sim = HoverSimulator(1, self.scenario, params if params is not None else QuadParams(), substeps)
+        self.sim = HoverSimulator(1, self.scenario, vehicle, substeps, randomize, action_history, params)
+        self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.render_mode = render_mode
         self.action_space = gym_spaces.Box(-1.0, 1.0, (N_ACTION,), np.float32)
-        self.observation_space = gym_spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+        self.observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history), dtype=np.float32)
         self._renderer = None
         self._index = np.zeros(1, dtype=np.int64)
 
@@ -128,7 +150,7 @@ class QuadHoverEnv(gym.Env):
             self._renderer.clear()
         if self.render_mode is not None:
             self._record()
-        return self.sim.obs[0].copy(), self._info()
+        return self.sim.observation()[0], dict(self._info(), vehicle=vehicle_description(self.sim, 0))
 
     def step(self, action):
         self.sim.step(check_action(action, None))
@@ -138,7 +160,7 @@ class QuadHoverEnv(gym.Env):
             self._record()
         if self.render_mode == "human":
             self.render()
-        return self.sim.obs[0].copy(), float(self.sim.reward[0]), code != 0, False, info
+        return self.sim.observation()[0], float(self.sim.reward[0]), code != 0, False, info
 
     def _info(self, termination: str = "") -> dict[str, Any]:
         return vehicle_info(self.sim, 0, termination)
@@ -179,6 +201,11 @@ def make_env(scenario: str | Scenario = "hover", **kwargs) -> gym.Env:
     """
     env = QuadHoverEnv(scenario=scenario, **kwargs)
     return gym.wrappers.TimeLimit(env, max_episode_steps=env.scenario.max_episode_steps)
+
+
+def vehicle_description(sim: HoverSimulator, i: int) -> dict[str, float]:
+    """``info["vehicle"]`` at reset: every number of the vehicle copy ``i`` flies this episode."""
+    return sim.vehicle_info(i)
 
 
 def vehicle_info(sim: HoverSimulator, i: int, termination: str = "") -> dict[str, Any]:

@@ -2,10 +2,22 @@
 
 It compiles (numba, cached on disk) the element-wise physics of :mod:`quadhover_env.dynamics`, the
 action map of :mod:`quadhover_env.spaces` and the reward of :mod:`quadhover_env.reward`, and runs,
-for each of N vehicles in one call: action -> rotor speeds, ``substeps`` RK4 sub-steps with the wind
-held over the control step, ground contact after each sub-step, then observation, reward and
-episode-end code. The loop over vehicles is compiled, so N = 1 (the single env) and N = 4096 run
-the same instructions per vehicle and give bit-identical results.
+for each of N vehicles in one call, the stages of one control step:
+
+1. action -> rotor-speed command (clipped to the motor range), into the vehicle's delay line;
+   the command of ``delay_steps`` steps ago comes out;
+2. ``substeps`` RK4 sub-steps with the wind held over the control step; the rotor speeds follow
+   the command through the exact solution of the first-order motor lag (evaluated at each RK4
+   stage time), and the rotor drag / flapping wrench is re-evaluated at each stage; ground contact
+   after each sub-step;
+3. the true observation, the reward (from the true observation) and the episode-end code;
+4. the sensor model: bias + counter-based Gaussian noise on the observation the policy sees.
+
+Every vehicle has its own parameter row (``prm`` (N, N_PARAMS)), motor state, delay line and
+sensor model. A stage whose coefficients are zero for a vehicle is skipped for it, so the ideal
+vehicle runs exactly the arithmetic of the earlier, ideal-only kernel. The loop over vehicles is
+compiled, so N = 1 (the single env) and N = 4096 run the same instructions per vehicle and give
+bit-identical results.
 
 Why numba: a numpy version of the same step costs ~60 array operations per RK4 stage, which is
 ~0.3 ms at N = 1 (slower than the CartPole floor) and ~1.5 ms at N = 4096 (below 3 M steps/s);
@@ -29,6 +41,7 @@ import numba
 import numpy as np
 
 from . import dynamics, reward, spaces
+from .counter_rng import fill_normals
 from .params import P
 from .spaces import O
 from .state import S
@@ -37,6 +50,8 @@ _jit = numba.njit(cache=True, error_model="numpy", inline="always")
 _rotor_wrench = _jit(dynamics.rotor_wrench)
 _air_drag = _jit(dynamics.air_drag)
 _rigid_body_rates = _jit(dynamics.rigid_body_rates)
+_motor_response = _jit(dynamics.motor_response)
+_rotor_aero_wrench = _jit(dynamics.rotor_aero_wrench)
 _action_to_omega = _jit(spaces.action_to_omega)
 _hover_reward = _jit(reward.hover_reward)
 
@@ -46,8 +61,16 @@ _TILT_LIM, _IMPACT_LIM = spaces.TILT_LIMIT, spaces.IMPACT_SPEED_LIMIT
 
 
 @_jit
-def _derivative(x, thrust, tx, ty, tz, wx, wy, wz, prm, out):
+def _derivative(x, wrench, wx, wy, wz, prm, speeds, aero, out):
+    thrust, tx, ty, tz = wrench
     fx, fy, fz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, prm[P.DRAG_X], prm[P.DRAG_Y], prm[P.DRAG_Z])
+    if aero:
+        ax, ay, az, mx, my, mz = _rotor_aero_wrench(
+            x[S.PHI], x[S.THETA], x[S.PSI], x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R], wx, wy, wz,
+            speeds[0], speeds[1], speeds[2], speeds[3],
+            prm[P.ARM], prm[P.HUB_HEIGHT], prm[P.ROTOR_DRAG], prm[P.ROTOR_DRAG_Z], prm[P.FLAP],
+        )
+        fx, fy, fz, tx, ty, tz = fx + ax, fy + ay, fz + az, tx + mx, ty + my, tz + mz
     d = _rigid_body_rates(
         x[S.PHI], x[S.THETA], x[S.PSI], x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
         thrust, tx, ty, tz, fx, fy, fz, prm[P.MASS], prm[P.GRAVITY], prm[P.IX], prm[P.IY], prm[P.IZ],
@@ -57,27 +80,47 @@ def _derivative(x, thrust, tx, ty, tz, wx, wy, wz, prm, out):
 
 
 @_jit
-def _integrate_range(lo, hi, state, omega, wind, prm, dt, substeps, impact):
+def _wrench(speeds, prm):
+    return _rotor_wrench(speeds[0], speeds[1], speeds[2], speeds[3], prm[P.THRUST_COEF], prm[P.ARM], prm[P.TORQUE_COEF])
+
+
+@_jit
+def _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, impact):
     h = dt / substeps
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    s0, sh, sf = np.empty(4), np.empty(4), np.empty(4)  # rotor speeds at a sub-step's start, middle, end
     for i in range(lo, hi):
-        x = state[i]
-        thrust, tx, ty, tz = _rotor_wrench(
-            omega[i, 0], omega[i, 1], omega[i, 2], omega[i, 3], prm[P.THRUST_COEF], prm[P.ARM], prm[P.TORQUE_COEF]
-        )
+        x, pr, cmd = state[i], prm[i], command[i]
+        tau = pr[P.MOTOR_TAU]
+        lag = tau > 0.0
+        aero = pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0
+        a_half = np.exp(-0.5 * h / tau) if lag else 0.0
+        a_full = np.exp(-h / tau) if lag else 0.0
+        for j in range(4):
+            s0[j] = motor[i, j] if lag else cmd[j]
         wx, wy, wz = wind[i, 0], wind[i, 1], wind[i, 2]
         impact[i] = 0.0
         for _ in range(substeps):
-            _derivative(x, thrust, tx, ty, tz, wx, wy, wz, prm, k1)
+            w0 = _wrench(s0, pr)
+            if lag:
+                for j in range(4):
+                    sh[j] = _motor_response(s0[j], cmd[j], a_half)
+                    sf[j] = _motor_response(s0[j], cmd[j], a_full)
+                wh, wf = _wrench(sh, pr), _wrench(sf, pr)
+            else:
+                sh[:] = s0
+                sf[:] = s0
+                wh, wf = w0, w0
+            _derivative(x, w0, wx, wy, wz, pr, s0, aero, k1)
             for j in range(12):
                 tmp[j] = x[j] + 0.5 * h * k1[j]
-            _derivative(tmp, thrust, tx, ty, tz, wx, wy, wz, prm, k2)
+            _derivative(tmp, wh, wx, wy, wz, pr, sh, aero, k2)
             for j in range(12):
                 tmp[j] = x[j] + 0.5 * h * k2[j]
-            _derivative(tmp, thrust, tx, ty, tz, wx, wy, wz, prm, k3)
+            _derivative(tmp, wh, wx, wy, wz, pr, sh, aero, k3)
             for j in range(12):
                 tmp[j] = x[j] + h * k3[j]
-            _derivative(tmp, thrust, tx, ty, tz, wx, wy, wz, prm, k4)
+            _derivative(tmp, wf, wx, wy, wz, pr, sf, aero, k4)
             for j in range(12):
                 x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
             if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -86,30 +129,68 @@ def _integrate_range(lo, hi, state, omega, wind, prm, dt, substeps, impact):
                 x[S.Z] = 0.0
                 for j in range(S.VX, 12):
                     x[j] = 0.0
+            s0[:] = sf
+        for j in range(4):
+            motor[i, j] = s0[j]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def integrate(state, omega, wind, prm, dt, substeps):
-    """Advance ``state`` (N, 12) in place by ``dt`` with rotor speeds (N, 4) and wind (N, 3) held.
+def integrate(state, command, motor, wind, prm, dt, substeps):
+    """Advance ``state`` (N, 12) and the rotor speeds ``motor`` (N, 4) in place by ``dt``.
 
-    Returns the largest ground-impact speed (m/s) of each vehicle during the step (0 if none).
+    ``command`` (N, 4): the rotor-speed commands held over the step; ``prm`` (N, N_PARAMS). With
+    ``motor_tau`` = 0 the rotors run at the command. Returns the largest ground-impact speed (m/s)
+    of each vehicle during the step (0 if none).
     """
     impact = np.zeros(state.shape[0])
-    _integrate_range(0, state.shape[0], state, omega, wind, prm, dt, substeps, impact)
+    _integrate_range(0, state.shape[0], state, command, motor, wind, prm, dt, substeps, impact)
     return impact
 
 
 @_jit
-def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, omega, impact):
+def _command_range(lo, hi, action, prm, hover_action, steps, delay, line, command, effort):
+    """Clip the actions, map them to rotor speeds, pass them through each vehicle's delay line."""
+    length = line.shape[1]
     for i in range(lo, hi):
-        effort = 0.0
+        e = 0.0
+        k = steps[i]
         for j in range(4):
             a = min(max(action[i, j], -1.0), 1.0)
-            omega[i, j] = _action_to_omega(a, prm[P.OMEGA_MAX])
-            effort += (a - hover_action) ** 2
-        rew[i] = effort  # kept here until the observation exists
-    _integrate_range(lo, hi, state, omega, wind, prm, dt, substeps, impact)
+            c = _action_to_omega(a, prm[i, P.OMEGA_MAX])
+            e += (a - hover_action[i]) ** 2
+            if length > 1:  # ring buffer: slot k % L takes this command, the one of step k - delay comes out
+                line[i, k % length, j] = c
+                c = line[i, (k - delay[i] + length) % length, j]
+            command[i, j] = c
+        effort[i] = e
+
+
+@_jit
+def _measure_row(i, obs, sensor, bias, key, counter, noise):
+    """The sensor model on row i of ``obs``: + bias + noise std x counter normal (key, counter), re-clipped."""
+    fill_normals(key, counter, noise)
+    for j in range(12):
+        v = obs[i, j] + bias[i, j] + sensor[i, j // 3] * noise[j]  # O groups of 3: position, angle, velocity, rate
+        if j == O.PSI:
+            v = (v + np.pi) % (2.0 * np.pi) - np.pi
+        elif j < O.PHI:
+            v = min(max(v, -_POS_LIM), _POS_LIM)
+        elif j < O.VX:
+            v = min(max(v, -np.pi), np.pi)
+        elif j < O.P:
+            v = min(max(v, -_VEL_LIM), _VEL_LIM)
+        else:
+            v = min(max(v, -_RATE_LIM), _RATE_LIM)
+        obs[i, j] = v
+
+
+@_jit
+def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+                steps, delay, line, command, sensing, sensor, bias, keys, impact):
+    _command_range(lo, hi, action, prm, hover_action, steps, delay, line, command, rew)  # rew holds the effort
+    _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, impact)
     _observe_range(lo, hi, state, target, obs)
+    noise = np.empty(12)
     for i in range(lo, hi):
         o = obs[i]
         rew[i] = _hover_reward(
@@ -117,18 +198,26 @@ def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_ac
             o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], rew[i],
         )
         code[i] = end_code(state[i], target[i], impact[i])
+        if sensing[i]:
+            _measure_row(i, obs, sensor, bias, keys[i], np.uint64(steps[i] + 1), noise)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, omega):
-    """One control step for N vehicles: clip action, integrate, then fill obs, reward and end code.
+def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+         steps, delay, line, command, sensing, sensor, bias, keys):
+    """One control step for N vehicles (the stages of the module docstring), in place.
 
-    ``action`` (N, 4) must be finite (checked by the caller). Outputs, written in place: ``obs``
-    (N, 12) float32, ``rew`` (N,), ``code`` (N,) int and the applied rotor speeds ``omega`` (N, 4).
+    Inputs: ``action`` (N, 4) finite (checked by the caller), ``wind`` (N, 3), ``target`` (N, 3),
+    ``prm`` (N, N_PARAMS), ``hover_action`` (N,), ``steps`` (N,) steps since each episode start,
+    ``delay`` (N,) int, ``sensing`` (N,) bool (sensor model on), ``sensor`` (N, 4) noise stds by
+    :class:`~quadhover_env.vehicle.SN`, ``bias`` (N, 12), ``keys`` (N,) uint64 noise keys.
+    State, written in place: ``state`` (N, 12), ``motor`` (N, 4) actual rotor speeds, ``line``
+    (N, L, 4) delay lines. Outputs: ``obs`` (N, 12) float32 (measured), ``rew`` (N,) (from the true
+    state), ``code`` (N,) int, ``command`` (N, 4) the commands that reached the motors.
     """
     impact = np.empty(state.shape[0])
     _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
-                omega, impact)
+                motor, steps, delay, line, command, sensing, sensor, bias, keys, impact)
 
 
 @_jit
@@ -145,21 +234,35 @@ def end_code(x, target, impact):
 
 
 @_jit
+def _observe_row(i, state, target, obs):
+    x = state[i]
+    for j in range(3):
+        obs[i, O.EX + j] = min(max(x[S.X + j] - target[i, j], -_POS_LIM), _POS_LIM)
+        obs[i, O.VX + j] = min(max(x[S.VX + j], -_VEL_LIM), _VEL_LIM)
+        obs[i, O.P + j] = min(max(x[S.P + j], -_RATE_LIM), _RATE_LIM)
+    obs[i, O.PHI] = min(max(x[S.PHI], -np.pi), np.pi)
+    obs[i, O.THETA] = min(max(x[S.THETA], -np.pi), np.pi)
+    psi = (x[S.PSI] + np.pi) % (2.0 * np.pi) - np.pi
+    obs[i, O.PSI] = min(max(psi, -np.pi), np.pi)
+
+
+@_jit
 def _observe_range(lo, hi, state, target, obs):
-    two_pi = 2.0 * np.pi
     for i in range(lo, hi):
-        x = state[i]
-        for j in range(3):
-            obs[i, O.EX + j] = min(max(x[S.X + j] - target[i, j], -_POS_LIM), _POS_LIM)
-            obs[i, O.VX + j] = min(max(x[S.VX + j], -_VEL_LIM), _VEL_LIM)
-            obs[i, O.P + j] = min(max(x[S.P + j], -_RATE_LIM), _RATE_LIM)
-        obs[i, O.PHI] = min(max(x[S.PHI], -np.pi), np.pi)
-        obs[i, O.THETA] = min(max(x[S.THETA], -np.pi), np.pi)
-        psi = (x[S.PSI] + np.pi) % two_pi - np.pi
-        obs[i, O.PSI] = min(max(psi, -np.pi), np.pi)
+        _observe_row(i, state, target, obs)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def observe(state, target, obs):
-    """Fill ``obs`` (N, 12) float32 from ``state`` (N, 12) and ``target`` (N, 3), clipped to the space."""
+    """Fill ``obs`` (N, 12) float32 with the true observation of ``state`` (N, 12), ``target`` (N, 3), clipped."""
     _observe_range(0, state.shape[0], state, target, obs)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def observe_measured(index, state, target, obs, sensing, sensor, bias, keys):
+    """Rows ``index`` of ``obs``: the observation at an episode start (noise counter 0), as measured."""
+    noise = np.empty(12)
+    for i in index:
+        _observe_row(i, state, target, obs)
+        if sensing[i]:
+            _measure_row(i, obs, sensor, bias, keys[i], np.uint64(0), noise)

@@ -30,9 +30,19 @@ class P(IntEnum):
     DRAG_Y = 9
     DRAG_Z = 10
     OMEGA_MAX = 11
+    MOTOR_TAU = 12
+    ROTOR_DRAG = 13
+    ROTOR_DRAG_Z = 14
+    FLAP = 15
+    HUB_HEIGHT = 16
 
 
 N_PARAMS = len(P)
+
+PAPER_OMEGA_MAX = math.sqrt(4.34 * 9.81 / (4.0 * 1.2953e-5)) + 1000.0
+"""The paper vehicle's motor speed limit, rad/s: its hover speed (906.49 rad/s) + 1000 rad/s, the
+range of the paper's fuzzy outputs. The default ``QuadParams.omega_max``; a property of the motor, so
+it does not move when ``m`` or ``b`` change."""
 
 
 def _is_real(value) -> bool:
@@ -64,15 +74,20 @@ class QuadParams:
     """Linear aerodynamic drag along world x and y, N per m/s of air-relative velocity."""
     drag_z: float = 2.0
     """Linear aerodynamic drag along world z, N per m/s of air-relative velocity (rotor inflow)."""
-    omega_max: float | None = None
-    """Motor speed limit, rad/s. None means hover speed + 1000 rad/s, the paper's fuzzy output range."""
+    omega_max: float | None = PAPER_OMEGA_MAX
+    """Motor speed limit, rad/s: a property of the motor, so overriding ``m`` or ``b`` keeps it
+    (default: the paper vehicle's hover speed + 1000 rad/s = 1906.49 rad/s). ``None`` asks for this
+    vehicle's own hover speed + 1000 rad/s, recomputed from ``m``, ``g`` and ``b``."""
+    motor_tau: float = 0.0
+    """Motor time constant, s: each rotor speed follows its command through the first-order lag
+    tau omega' = omega_cmd - omega. 0 means instant motors (the paper's model)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name == "omega_max" and value is None:
                 continue
-            if f.name in ("drag_xy", "drag_z"):
+            if f.name in ("drag_xy", "drag_z", "motor_tau"):
                 if not (_is_real(value) and math.isfinite(value) and value >= 0):
                     raise ValueError(f"QuadParams.{f.name} must be a finite number >= 0, got {value!r}")
                 continue
@@ -80,8 +95,9 @@ class QuadParams:
                 raise ValueError(f"QuadParams.{f.name} must be a finite number > 0, got {value!r}")
         if self.omega_max is not None and self.omega_max <= self.hover_omega:
             raise ValueError(
-                f"QuadParams.omega_max={self.omega_max!r} rad/s cannot hold hover "
-                f"({self.hover_omega:.2f} rad/s); raise it or leave it None"
+                f"QuadParams: this vehicle cannot hover within its motor limit: hover needs "
+                f"{self.hover_omega:.2f} rad/s (m={self.m!r}, b={self.b!r}) but omega_max={self.omega_max!r} rad/s; "
+                "raise omega_max, lower m or raise b (omega_max=None gives hover speed + 1000 rad/s)"
             )
 
     # ---- presets -------------------------------------------------------------------------------
@@ -98,7 +114,8 @@ class QuadParams:
         Cq = Ct sqrt(Ct / 2), rho = 1.184 kg/m^3, rotor radius r = 0.165 m (the paper's "d") and
         A = pi r^2, which give b = 1.32336e-5 and k = 1.06972e-7 (tests/test_dynamics.py).
         """
-        return cls(g=9.81, m=4.0, d=0.315, b=1.32336e-5, k=1.06972e-7, Ix=0.082, Iy=0.082, Iz=0.149)
+        return cls(g=9.81, m=4.0, d=0.315, b=1.32336e-5, k=1.06972e-7, Ix=0.082, Iy=0.082, Iz=0.149,
+                   omega_max=None)  # its own hover speed + 1000 rad/s
 
     # ---- derived quantities --------------------------------------------------------------------
     @property
@@ -134,4 +151,6 @@ class QuadParams:
         out[P.IX], out[P.IY], out[P.IZ] = self.Ix, self.Iy, self.Iz
         out[P.DRAG_X], out[P.DRAG_Y], out[P.DRAG_Z] = self.drag_xy, self.drag_xy, self.drag_z
         out[P.OMEGA_MAX] = self.max_omega
+        out[P.MOTOR_TAU] = self.motor_tau
+        out[P.ROTOR_DRAG:] = 0.0  # the wind-moment slots are filled by Vehicle.as_array
         return out

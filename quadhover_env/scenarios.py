@@ -23,6 +23,7 @@ import numpy as np
 
 from .params import QuadParams
 from .state import N_STATE, S
+from .vehicle import Vehicle, get_vehicle
 from .wind import DrydenTurbulence, NoWind, OneMinusCosineGust, StepGust, WindModel
 
 DT = 0.01
@@ -56,6 +57,9 @@ class Scenario:
     """(field, value) pairs replacing :class:`QuadParams` fields for this scenario."""
     disturbance_window: tuple[float, float] | None = None
     """(start, end) of the discrete disturbance for the scorecard's gust metrics, s."""
+    vehicle: str | Vehicle | None = None
+    """The vehicle flown (a name of ``VEHICLES`` or a :class:`~quadhover_env.vehicle.Vehicle`); None leaves
+    the choice to the env (its ``vehicle=`` argument, default ``"ideal"``). An env's ``vehicle=`` wins."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration) and self.duration > 0):
@@ -73,6 +77,7 @@ class Scenario:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"Scenario.{name} must be a finite number >= 0, got {value!r}")
+        get_vehicle(self.vehicle) if self.vehicle is not None else None  # ValueError naming the valid names
         valid = {f.name for f in dataclasses.fields(QuadParams)}
         for key, _ in self.param_overrides:
             if key not in valid:
@@ -91,6 +96,18 @@ class Scenario:
     def apply(self, params: QuadParams) -> QuadParams:
         """``params`` with this scenario's overrides."""
         return dataclasses.replace(params, **dict(self.param_overrides)) if self.param_overrides else params
+
+    def resolve_vehicle(self, vehicle: str | Vehicle | None = None, params: QuadParams | None = None) -> Vehicle:
+        """The vehicle an env flies: ``vehicle`` (else this scenario's, else ``"ideal"``), its ``params``
+        replaced by ``params`` if given, then this scenario's ``param_overrides``."""
+        base = get_vehicle(vehicle if vehicle is not None else self.vehicle)
+        if params is not None:
+            if not isinstance(params, QuadParams):
+                raise ValueError(f"params must be a QuadParams, got {params!r}")
+            base = dataclasses.replace(base, params=params)
+        if self.param_overrides:
+            base = dataclasses.replace(base, params=self.apply(base.params))
+        return base
 
     def sample_initial_state(self, rng: np.random.Generator) -> np.ndarray:
         """One initial state (12,), drawing only from ``rng`` (in a fixed order)."""

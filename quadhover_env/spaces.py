@@ -53,6 +53,13 @@ OBS_HIGH = np.array(
 )
 OBS_LOW = -OBS_HIGH
 
+def observation_bounds(action_history: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation: the 12 of :class:`O`, then ``action_history`` past actions
+    (4 each, in [-1, 1], newest first)."""
+    high = np.concatenate([OBS_HIGH, np.ones(N_ACTION * action_history, dtype=np.float32)])
+    return -high, high
+
+
 TERMINATION_REASONS = ("", "tilt", "ground_impact", "out_of_bounds")
 """``info["termination"]`` by kernel code; code 0 (empty string) means the episode goes on."""
 

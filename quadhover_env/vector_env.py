@@ -15,9 +15,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .params import QuadParams
+from .randomization import Randomization
 from .scenarios import Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
-from .spaces import N_ACTION, OBS_HIGH, OBS_LOW, TERMINATION_REASONS
+from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
+from .vehicle import Vehicle
 
 _REASONS = np.array(TERMINATION_REASONS)
 
@@ -35,11 +37,16 @@ class QuadHoverVectorEnv(VectorEnv):
             finished copy is reset at once; its last observation and info are in
             ``info["final_obs"]`` and ``info["final_info"]``, masked by ``info["_final_obs"]``).
         substeps: RK4 sub-steps per control step.
+        vehicle, randomize, action_history: as for the single env (:class:`~quadhover_env.env.QuadHoverEnv`);
+            with ``randomize`` every copy draws its own vehicle at each of its resets.
 
     ``info`` per step: ``time`` (N,), ``wind`` (N, 3), ``wind_model`` (N,) str, ``rotor_speeds``
     (N, 4), ``altitude`` (N,), ``termination`` (N,) str, each with its ``_key`` mask, as Gymnasium's
     vector envs do. ``truncated`` is set at the time limit even if the copy also crashed then, as
-    Gymnasium's ``TimeLimit`` does for the single env.
+    Gymnasium's ``TimeLimit`` does for the single env. ``rotor_speeds`` are the actual (lagged)
+    speeds, ``altitude`` the true altitude. ``vehicle`` (a dict of (N,) arrays, one per number of
+    :meth:`~quadhover_env.vehicle.Vehicle.describe`) is in the info of ``reset`` and of every step
+    in which a copy was reset, its mask ``_vehicle`` marking those copies.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -53,6 +60,9 @@ class QuadHoverVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         substeps: int = SUBSTEPS,
         render_mode: str | None = None,
+        vehicle: str | Vehicle | None = None,
+        randomize: str | dict | Randomization | None = None,
+        action_history: int = 0,
     ):
         if render_mode is not None:
             raise ValueError(f"QuadHoverVectorEnv does not render (got render_mode={render_mode!r}); render a single env")
@@ -62,7 +72,8 @@ class QuadHoverVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
         self.scenario = get_scenario(scenario)
-        self.sim = HoverSimulator(num_envs, self.scenario, params if params is not None else QuadParams(), substeps)
+        self.sim = HoverSimulator(num_envs, self.scenario, vehicle, substeps, randomize, action_history, params)
+        self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.num_envs = n = self.sim.num_envs
         limit = self.scenario.max_episode_steps if max_episode_steps is None else int(max_episode_steps)
@@ -71,7 +82,7 @@ class QuadHoverVectorEnv(VectorEnv):
         self.max_episode_steps = limit
         self.render_mode = None
         self.single_action_space = gym_spaces.Box(-1.0, 1.0, (N_ACTION,), np.float32)
-        self.single_observation_space = gym_spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+        self.single_observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history), dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
@@ -102,7 +113,9 @@ class QuadHoverVectorEnv(VectorEnv):
         self._rngs = [rng if s is None else seeding.np_random(s)[0] for s, rng in zip(seeds, self._rngs)]
         self.sim.reset(self._all, self._rngs)
         self._done[:] = False
-        return self.sim.obs.copy(), {"time": self.sim.time, "_time": self._mask}
+        return self.sim.observation(), {"time": self.sim.time, "_time": self._mask,
+                                        "vehicle": self.sim.vehicle_info(), "_vehicle": self._mask}
+
 
     def step(self, actions):
         sim = self.sim
@@ -134,7 +147,9 @@ class QuadHoverVectorEnv(VectorEnv):
             if info["termination"] is not self._no_reason:
                 info["termination"][pending] = ""
         info["time"] = sim.time
-        obs = sim.obs.copy()
+        if len(pending):
+            info["vehicle"], info["_vehicle"] = sim.vehicle_info(), self._done.copy()
+        obs = sim.observation()
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
             ended = np.flatnonzero(done)
             info["final_obs"] = np.where(done[:, None], obs, 0.0).astype(np.float32)
@@ -142,7 +157,8 @@ class QuadHoverVectorEnv(VectorEnv):
             info["final_info"] = {k: v.copy() for k, v in info.items() if not k.startswith("final")}
             info["_final_info"] = done.copy()
             sim.reset(ended, [self._rngs[i] for i in ended])
-            obs[ended] = sim.obs[ended]
+            obs[ended] = sim.observation(ended)
+            info["vehicle"], info["_vehicle"] = sim.vehicle_info(), done.copy()
             # the top-level info of a reset copy describes its new episode, as its obs does
             info["time"] = sim.time
             info["altitude"] = -sim.state[:, 2]

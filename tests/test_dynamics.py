@@ -17,6 +17,13 @@ NO_DRAG = QuadParams(drag_xy=0.0, drag_z=0.0)
 DT = 0.01
 
 
+def integrate(state, omega, wind, prm, dt, substeps):
+    """The kernel's integrator with instant motors: rotor speeds = ``omega``, the parameter row per vehicle."""
+    omega = np.asarray(omega, dtype=np.float64)
+    prm = np.repeat(np.atleast_2d(prm), len(state), axis=0)
+    return kernel.integrate(state, omega, omega.copy(), wind, prm, dt, substeps)
+
+
 def hover_state(altitude=1.0, yaw=0.0):
     x = np.zeros(12)
     x[S.Z] = -altitude
@@ -46,7 +53,7 @@ def test_free_fall_is_half_g_t_squared():
     wind = np.zeros((1, 3))
     prm = NO_DRAG.as_array()
     for k in range(1, 201):
-        kernel.integrate(state, omega, wind, prm, DT, 1)
+        integrate(state, omega, wind, prm, DT, 1)
         t = k * DT
         assert state[0, S.Z] == pytest.approx(-50.0 + 0.5 * NO_DRAG.g * t * t, abs=1e-9)
         assert state[0, S.VZ] == pytest.approx(NO_DRAG.g * t, abs=1e-9)
@@ -133,7 +140,7 @@ def test_torque_free_rotation_conserves_momentum_and_energy():
 
     L0, E0 = invariants(state[0])
     for _ in range(1000):  # 10 s
-        kernel.integrate(state, omega, np.zeros((1, 3)), prm, DT, 1)
+        integrate(state, omega, np.zeros((1, 3)), prm, DT, 1)
     L1, E1 = invariants(state[0])
     np.testing.assert_allclose(L1, L0, rtol=0, atol=1e-7 * np.linalg.norm(L0))
     assert E1 == pytest.approx(E0, rel=1e-7)
@@ -186,7 +193,7 @@ def test_kernel_matches_numpy_rk4():
     wind = rng.normal(scale=3, size=(n, 3))
     expected = rk4_step(states, omega, PARAMS, DT, wind=wind)
     got = states.copy()
-    kernel.integrate(got, omega, wind, PARAMS.as_array(), DT, 1)
+    integrate(got, omega, wind, PARAMS.as_array(), DT, 1)
     np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-13)
 
 
@@ -214,7 +221,7 @@ def test_matches_solve_ivp_over_a_30s_gust_episode():
         w = _pd_rotor_speeds(state[0], PARAMS) + 15.0 * np.sin(5.0 * t)
         controls.append(w)
         winds.append(wind)
-        kernel.integrate(state, w[None], wind[None], prm, DT, 1)
+        integrate(state, w[None], wind[None], prm, DT, 1)
     kernel_final = state[0]
 
     y = x.copy()
@@ -243,7 +250,7 @@ def test_step_gust_drag_force():
         # hover thrust cancels weight, so the drag alone drives w: v(t) = -V (1 - exp(-c_z t / m))
         state = x[None].copy()
         for _ in range(100):
-            kernel.integrate(state, np.full((1, 4), PARAMS.hover_omega), np.array([[0.0, 0.0, -speed]]),
+            integrate(state, np.full((1, 4), PARAMS.hover_omega), np.array([[0.0, 0.0, -speed]]),
                              PARAMS.as_array(), DT, 1)
         expected = -speed * (1.0 - np.exp(-PARAMS.drag_z * 1.0 / PARAMS.m))
         assert state[0, S.VZ] == pytest.approx(expected, rel=1e-9)
@@ -256,7 +263,7 @@ def test_resting_on_ground_with_low_thrust_stays_put():
     prm = PARAMS.as_array()
     for w in (0.0, 0.5 * PARAMS.hover_omega, 0.99 * PARAMS.hover_omega):
         for _ in range(200):
-            impact = kernel.integrate(state, np.full((1, 4), w), np.zeros((1, 3)), prm, DT, 1)
+            impact = integrate(state, np.full((1, 4), w), np.zeros((1, 3)), prm, DT, 1)
             assert impact[0] < 0.1
         np.testing.assert_array_equal(state, before)
 
@@ -266,7 +273,7 @@ def test_ground_blocks_sinking_and_reports_impact_speed():
     state[0, S.VZ] = 3.0  # falling at 3 m/s
     impact_max = 0.0
     for _ in range(50):
-        impact = kernel.integrate(state, np.zeros((1, 4)), np.zeros((1, 3)), PARAMS.as_array(), DT, 1)
+        impact = integrate(state, np.zeros((1, 4)), np.zeros((1, 3)), PARAMS.as_array(), DT, 1)
         impact_max = max(impact_max, impact[0])
         assert state[0, S.Z] <= 0.0
     assert impact_max > 3.0
