@@ -17,6 +17,7 @@ from quadhover_env.scenarios import SCENARIOS
 from quadhover_env.scoring import METRICS
 
 from .atomic import atomic_write_json, atomic_write_text
+from .config import parse_vehicle
 from .errors import UserError
 from .evaluate import evaluate_policy, rows_to_csv, scorecard_rows, seeds_for
 from .policies import BUILTIN, make_policy
@@ -26,6 +27,7 @@ DEFAULT_POLICIES = ("pretrained", "fuzzy", "fuzzy-tuned", "pid", "lqr")
 TABLE_METRICS = (
     "crashed", "rise_time", "settling_time", "overshoot", "steady_state_error", "iae", "itae",
     "gust_peak_deviation", "gust_recovery_time", "attitude_rms", "horizontal_drift", "control_effort",
+    "action_smoothness",
 )
 
 
@@ -41,6 +43,8 @@ class CompareConfig:
     """Episodes per scenario; episode i is seeded seed + i for every policy."""
     seed: int = 0
     """Seed of the first episode."""
+    vehicle: str = "ideal"
+    """Vehicle flown by every policy: ideal or realistic (quadhover_env.VEHICLES)."""
     bootstrap: int = 2000
     """Bootstrap resamples for the 95 % intervals."""
     out: str = "runs/compare"
@@ -109,12 +113,16 @@ def run(cfg: CompareConfig) -> dict:
     if cfg.bootstrap < 1:
         raise UserError(f"--bootstrap must be >= 1, got {cfg.bootstrap}")
     seeds = seeds_for(cfg.episodes, cfg.seed)
+    try:
+        vehicle = parse_vehicle(cfg.vehicle)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     policies = {name: make_policy(name) for name in cfg.policies}
     start = time.perf_counter()
     results, rows = {}, []
     for scen in cfg.scenarios:
         for name, policy in policies.items():
-            traj, scores = evaluate_policy(policy, scen, seeds)
+            traj, scores = evaluate_policy(policy, scen, seeds, vehicle=vehicle)
             results[(name, scen)] = (traj, scores)
             rows += scorecard_rows(scores, seeds, policy=name, scenario=scen)
     summary = summarize(results, list(cfg.policies), list(cfg.scenarios), cfg.bootstrap)

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from quadhover_env import SCENARIOS, Scenario, get_scenario
+from quadhover_env import SCENARIOS, VEHICLES, Scenario, get_randomization, get_scenario
 
 ALGOS = ("ppo", "sac")
 """Algorithms ``quadhover train`` knows."""
@@ -60,6 +60,47 @@ def parse_scenarios(spec: str | Scenario | Sequence[str | Scenario]) -> tuple[Sc
     return tuple(scenarios)
 
 
+def parse_vehicle(name: str) -> str:
+    """``--vehicle``: a name of ``quadhover_env.VEHICLES``; ValueError naming the valid ones."""
+    if name not in VEHICLES:
+        raise ValueError(f"--vehicle: unknown vehicle {name!r}; valid: {', '.join(VEHICLES)}")
+    return name
+
+
+def parse_randomize(spec: str):
+    """``--randomize``: ``none``, a name of ``quadhover_env.RANDOMIZATIONS`` or a JSON file of field -> range."""
+    if spec.endswith(".json"):
+        import json
+        from pathlib import Path
+
+        path = Path(spec)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError) as e:
+            raise ValueError(f"--randomize: cannot read {path}: {e}") from None
+        try:
+            return get_randomization(data)
+        except ValueError as e:
+            raise ValueError(f"--randomize {path}: {e}") from None
+    try:
+        return get_randomization(spec)
+    except ValueError as e:
+        raise ValueError(f"--randomize: {e}") from None
+
+
+def env_options(vehicle: str, randomize: str = "none", action_history: int = 0) -> dict[str, Any]:
+    """The env keywords of a run's ``--vehicle``, ``--randomize`` and ``--action-history`` (validated)."""
+    opts: dict[str, Any] = {"vehicle": parse_vehicle(vehicle)}
+    dist = parse_randomize(randomize)
+    if dist is not None:
+        opts["randomize"] = dist
+    if not (isinstance(action_history, int) and 0 <= action_history <= 100):
+        raise ValueError(f"--action-history must be an int in [0, 100], got {action_history!r}")
+    if action_history:
+        opts["action_history"] = action_history
+    return opts
+
+
 def split_evenly(n: int, k: int) -> list[int]:
     """n items into k groups as evenly as possible, the first groups taking the remainder."""
     return [n // k + (1 if i < n % k else 0) for i in range(k)]
@@ -84,6 +125,15 @@ class TrainConfig:
     then dominate (benchmarks/bench_train.py), and each update sees n_steps * n_envs samples.
     512 envs x 128 steps with 2 epochs x 2048 ran 8.7x more env-steps/s but needed 2-8 M steps
     (27-95 s, seeds 0-1) to beat the fuzzy controller on the gust; these defaults 350-650 k (45-74 s)."""
+    vehicle: str = "ideal"
+    """Vehicle flown in training: ideal (the paper's) or realistic (motor lag, delay, sensor noise,
+    wind moments); see quadhover_env.VEHICLES."""
+    randomize: str = "none"
+    """Domain randomisation: none, a name (realistic) or a JSON file {field: [low, high] |
+    {"relative": [lo, hi]}}; every training episode draws its own vehicle."""
+    action_history: int = 0
+    """Append the last k actions to the observation (helps under delay and motor lag); the
+    evaluation of the trained model uses the same k (read from config.json)."""
     out: str = ""
     """Output directory (default runs/<algo>_<scenario>_s<seed>); created if missing."""
     resume: str = ""

@@ -18,6 +18,7 @@ from quadhover_env.scenarios import get_scenario
 from quadhover_env.scoring import METRICS, Trajectory, score
 
 from .atomic import atomic_write, atomic_write_json, atomic_write_text
+from .config import parse_vehicle
 from .errors import UserError
 from .policies import make_policy
 
@@ -34,6 +35,8 @@ class EvaluateConfig:
     """Number of episodes; episode i is seeded seed + i."""
     seed: int = 0
     """Seed of the first episode."""
+    vehicle: str = "ideal"
+    """Vehicle flown: ideal or realistic (quadhover_env.VEHICLES); the policy is not told."""
     out: str = "runs/evaluate"
     """Output directory: scorecard.csv, scorecard.json, trajectories.npz, config.json."""
 
@@ -47,13 +50,18 @@ def seeds_for(episodes: int, seed: int) -> list[int]:
     return list(range(seed, seed + episodes))
 
 
-def evaluate_policy(policy, scenario: str, seeds: list[int]) -> tuple[Trajectory, dict[str, np.ndarray]]:
-    """Roll ``policy`` out on ``seeds`` and score it."""
+def evaluate_policy(policy, scenario, seeds: list[int], **env_kwargs) -> tuple[Trajectory, dict[str, np.ndarray]]:
+    """Roll ``policy`` out on ``seeds`` and score it.
+
+    ``env_kwargs`` (``vehicle``, ``randomize``) choose the experiment's vehicle; the policy's own
+    ``env_kwargs`` attribute (e.g. ``action_history`` for a model trained with it) is added.
+    """
     try:
         scen = get_scenario(scenario)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    traj = rollout(policy, scen, seeds)
+    kwargs = {**getattr(policy, "env_kwargs", {}), **env_kwargs}
+    traj = rollout(policy, scen, seeds, **kwargs)
     return traj, score(traj)
 
 
@@ -96,8 +104,12 @@ def save_trajectory(path: Path, traj: Trajectory) -> None:
 def run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:
     """Evaluate and write the outputs; returns the scores."""
     seeds = seeds_for(cfg.episodes, cfg.seed)
+    try:
+        vehicle = parse_vehicle(cfg.vehicle)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     policy = make_policy(cfg.policy)
-    traj, scores = evaluate_policy(policy, cfg.scenario, seeds)
+    traj, scores = evaluate_policy(policy, cfg.scenario, seeds, vehicle=vehicle)
     out = Path(cfg.out)
     rows = scorecard_rows(scores, seeds, policy=cfg.policy, scenario=cfg.scenario)
     atomic_write_json(out / "config.json", asdict(cfg))
@@ -105,6 +117,6 @@ def run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:
     atomic_write_json(out / "scorecard.json", rows)
     save_trajectory(out / "trajectories.npz", traj)
     crashed = int(scores["crashed"].sum())
-    print(f"{cfg.policy} on {cfg.scenario}: {len(seeds)} episodes, {crashed} crashed; "
+    print(f"{cfg.policy} on {cfg.scenario} ({cfg.vehicle} vehicle): {len(seeds)} episodes, {crashed} crashed; "
           f"IAE median {np.nanmedian(scores['iae']):.3f} m.s; wrote {out}/")
     return scores

@@ -60,10 +60,12 @@ BUILTIN: dict[str, Callable[[QuadParams], object]] = {
 class NormalizedSB3Policy:
     """An SB3 model plus its frozen ``VecNormalize`` observation statistics, as a ``predict`` policy."""
 
-    def __init__(self, model, normalizer, name: str = "ppo"):
+    def __init__(self, model, normalizer, name: str = "ppo", env_kwargs: dict | None = None):
         self.model = model
         self.normalizer = normalizer
         self.name = name
+        self.env_kwargs = dict(env_kwargs or {})
+        """``gym.make`` keywords the policy must be flown with (its observation layout: ``action_history``)."""
 
     def __repr__(self) -> str:
         return f"NormalizedSB3Policy({self.name!r})"
@@ -113,7 +115,22 @@ def load_sb3_policy(path: str | Path, normalizer_path: str | Path | None = None)
         normalizer.training = False
     except Exception as exc:
         raise UserError(f"cannot load observation normaliser {normalizer_path}: {type(exc).__name__}") from None
-    return NormalizedSB3Policy(model, normalizer, name=path.stem)
+    return NormalizedSB3Policy(model, normalizer, name=path.stem, env_kwargs=_trained_env_kwargs(path))
+
+
+def _trained_env_kwargs(model_path: Path) -> dict:
+    """The observation options the model was trained with, from its run's ``config.json`` (if any)."""
+    import json
+
+    for folder in (model_path.parent, model_path.parent.parent):
+        config = folder / "config.json"
+        if config.is_file():
+            try:
+                k = int(json.loads(config.read_text()).get("action_history", 0))
+            except (ValueError, TypeError, AttributeError):
+                raise UserError(f"cannot read the run configuration {config}") from None
+            return {"action_history": k} if k else {}
+    return {}
 
 
 def make_policy(name: str, params: QuadParams | None = None):

@@ -46,7 +46,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from .config import TrainConfig, field_docs, parse_scenarios, to_json_dict
+from .config import TrainConfig, env_options, field_docs, parse_scenarios, to_json_dict
 from .errors import UserError
 
 
@@ -74,6 +74,10 @@ def validate(cfg: TrainConfig) -> tuple:
         raise UserError(f"--gamma must be in (0, 1] and --gae-lambda in [0, 1], got {cfg.gamma}, {cfg.gae_lambda}")
     if not cfg.net_arch or min(cfg.net_arch) <= 0:
         raise UserError(f"--net-arch must be positive layer sizes, got {cfg.net_arch}")
+    try:
+        env_options(cfg.vehicle, cfg.randomize, cfg.action_history)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     if cfg.n_envs < len(scenarios):
         raise UserError(f"--n-envs {cfg.n_envs} is fewer than the {len(scenarios)} scenarios "
                          f"({', '.join(s.name for s in scenarios)}); use at least one env per scenario")
@@ -132,7 +136,8 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
     from .vec_adapter import QuadHoverSB3VecEnv
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
-    train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs), str(monitor_file),
+    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history)
+    train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **opts), str(monitor_file),
                                info_keywords=("termination",))
     if vn_path is None:
         train_env = VecNormalize(train_monitor, norm_obs=True, norm_reward=cfg.norm_reward, gamma=cfg.gamma)
@@ -144,7 +149,7 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
                             f"{type(e).__name__}: {e}") from None
         train_env.training = True
     n_scen = len(parse_scenarios(cfg.scenario))
-    eval_adapter = QuadHoverSB3VecEnv(cfg.scenario, cfg.n_eval_episodes * n_scen)
+    eval_adapter = QuadHoverSB3VecEnv(cfg.scenario, cfg.n_eval_episodes * n_scen, **opts)
     eval_env = VecNormalize(VecMonitor(eval_adapter), training=False, norm_obs=True, norm_reward=False)
     return train_env, eval_env, eval_adapter
 

@@ -34,7 +34,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from quadhover_env import Scenario
-from quadhover_env.env import vehicle_info
+from quadhover_env.env import vehicle_description, vehicle_info
 from quadhover_env.vector_env import QuadHoverVectorEnv
 
 from .config import ALL_SCENARIOS, parse_scenarios, split_evenly
@@ -49,8 +49,8 @@ class QuadHoverSB3VecEnv(VecEnv):
         scenarios: a scenario name, a comma-separated list, ``"all"``, a :class:`Scenario`, or a
             sequence of names / scenarios (see :func:`parse_scenarios`).
         n_envs: total number of envs, split evenly over the scenarios (at least one each).
-        **vector_kwargs: passed to every ``QuadHoverVectorEnv`` (``params``, ``substeps``,
-            ``max_episode_steps``).
+        **vector_kwargs: passed to every ``QuadHoverVectorEnv`` (``vehicle``, ``randomize``,
+            ``action_history``, ``params``, ``substeps``, ``max_episode_steps``).
 
     ``get_attr`` / ``set_attr`` / ``env_method`` act on the vector env that holds env i, so their
     values are shared by all envs of one scenario: ``set_attr`` on only some of them raises.
@@ -84,7 +84,7 @@ class QuadHoverSB3VecEnv(VecEnv):
         for venv, sl in zip(self.vector_envs, self.slices):
             obs[sl] = _reset_keeping_streams(venv, self._seeds[sl])
             for j in range(sl.stop - sl.start):
-                self.reset_infos[sl.start + j] = vehicle_info(venv.sim, j)
+                self.reset_infos[sl.start + j] = _reset_info(venv.sim, j)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -106,7 +106,7 @@ class QuadHoverSB3VecEnv(VecEnv):
             chunk = _per_env_infos(info, done, truncated & ~terminated, venv.scenario.wind.name)
             for j in np.flatnonzero(done):
                 chunk[j]["terminal_observation"] = info["final_obs"][j].copy()
-                self.reset_infos[sl.start + j] = vehicle_info(venv.sim, j)
+                self.reset_infos[sl.start + j] = _reset_info(venv.sim, j)
             infos += chunk
         return obs, rewards, dones, infos
 
@@ -182,6 +182,11 @@ class QuadHoverSB3VecEnv(VecEnv):
         return list(indices)
 
 
+def _reset_info(sim, j: int) -> dict[str, Any]:
+    """The single env's reset info of copy j: its info and the vehicle of its new episode."""
+    return dict(vehicle_info(sim, j), vehicle=vehicle_description(sim, j))
+
+
 def _reset_keeping_streams(venv: QuadHoverVectorEnv, seeds: Sequence[int | None]) -> np.ndarray:
     """Reset every copy of ``venv``: copy j reseeded with ``seeds[j]``, or on its own generator if None.
 
@@ -198,7 +203,7 @@ def _reset_keeping_streams(venv: QuadHoverVectorEnv, seeds: Sequence[int | None]
         if s is not None:
             rngs[j] = seeding.np_random(int(s))[0]
     venv.sim.reset(np.arange(venv.num_envs), rngs)
-    return venv.sim.obs.copy()
+    return venv.sim.observation()
 
 
 def _per_env_infos(info: dict[str, Any], done: np.ndarray, time_limit: np.ndarray, wind_model: str) -> list[dict]:

@@ -40,10 +40,33 @@ from quadhover_env.params import P
 from quadhover_env.spaces import O
 from quadhover_env.state import S
 
+# dynamics.rigid_body_rates as it was at f68c01d (it now shares its trigonometry with the aerodynamics)
+def rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y, tau_z, fx, fy, fz, m, g, ix, iy, iz):
+    """Newton-Euler with ZYX Euler angles; returns the 12 state derivatives in :class:`S` order."""
+    sphi, cphi = np.sin(phi), np.cos(phi)
+    sth, cth = np.sin(theta), np.cos(theta)
+    spsi, cpsi = np.sin(psi), np.cos(psi)
+    # third column of R: the body z axis in world coordinates; thrust acts along -z_b
+    a_over_m = thrust / m
+    ax = -(cphi * sth * cpsi + sphi * spsi) * a_over_m + fx / m
+    ay = -(cphi * sth * spsi - sphi * cpsi) * a_over_m + fy / m
+    az = g - cphi * cth * a_over_m + fz / m
+    # Euler-angle rates (ZYX)
+    tth = sth / cth
+    phi_dot = p + (sphi * q + cphi * r) * tth
+    theta_dot = cphi * q - sphi * r
+    psi_dot = (sphi * q + cphi * r) / cth
+    # Euler's rotation equations, J diagonal: J w' = tau - w x J w
+    p_dot = (tau_x - (iz - iy) * q * r) / ix
+    q_dot = (tau_y - (ix - iz) * p * r) / iy
+    r_dot = (tau_z - (iy - ix) * p * q) / iz
+    return vx, vy, vz, phi_dot, theta_dot, psi_dot, ax, ay, az, p_dot, q_dot, r_dot
+
+
 _jit = numba.njit(error_model="numpy", inline="always")
 _rotor_wrench = _jit(dynamics.rotor_wrench)
 _air_drag = _jit(dynamics.air_drag)
-_rigid_body_rates = _jit(dynamics.rigid_body_rates)
+_rigid_body_rates = _jit(rigid_body_rates)
 _action_to_omega = _jit(spaces.action_to_omega)
 _hover_reward = _jit(reward.hover_reward)
 

@@ -47,8 +47,8 @@ import numpy as np
 from .params import QuadParams
 from .state import N_ROTORS, N_STATE, S
 
-__all__ = ["rotor_wrench", "air_drag", "rigid_body_rates", "motor_response", "rotor_aero_wrench", "state_derivative",
-           "rk4_step"]
+__all__ = ["rotor_wrench", "air_drag", "attitude_trig", "rigid_body_rates", "rigid_body_rates_trig", "motor_response",
+           "rotor_aero_wrench", "rotor_aero_wrench_trig", "state_derivative", "rk4_step"]
 
 
 def rotor_wrench(w1, w2, w3, w4, b, d, k):
@@ -94,9 +94,13 @@ def rotor_aero_wrench(phi, theta, psi, vx, vy, vz, p, q, r, wind_x, wind_y, wind
 
     Returns the world-frame force (fx, fy, fz), N, and the body moment (mx, my, mz), N.m.
     """
-    sphi, cphi = np.sin(phi), np.cos(phi)
-    sth, cth = np.sin(theta), np.cos(theta)
-    spsi, cpsi = np.sin(psi), np.cos(psi)
+    return rotor_aero_wrench_trig(*attitude_trig(phi, theta, psi), vx, vy, vz, p, q, r, wind_x, wind_y, wind_z,
+                                  w1, w2, w3, w4, d, hub_height, k_d, k_z, k_flap)
+
+
+def rotor_aero_wrench_trig(sphi, cphi, sth, cth, spsi, cpsi, vx, vy, vz, p, q, r, wind_x, wind_y, wind_z,
+                           w1, w2, w3, w4, d, hub_height, k_d, k_z, k_flap):
+    """:func:`rotor_aero_wrench` given the attitude's sines and cosines; the sums over the four rotors in closed form."""
     # rows of R (body -> world), R = Rz(psi) Ry(theta) Rx(phi)
     r00, r01, r02 = cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi
     r10, r11, r12 = cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi
@@ -106,31 +110,32 @@ def rotor_aero_wrench(phi, theta, psi, vx, vy, vz, p, q, r, wind_x, wind_y, wind
     vb = r01 * ax + r11 * ay + r21 * az
     wb = r02 * ax + r12 * ay + r22 * az
     rz = -hub_height
-    rxs = (0.0 * d, -d, 0.0 * d, d)  # rotors 1..4 (see the module diagram)
-    rys = (-d, 0.0 * d, d, 0.0 * d)
-    ws = (w1, w2, w3, w4)
-    fbx = fby = fbz = mx = my = mz = 0.0 * ub
-    for i in range(4):
-        rx, ry, w = rxs[i], rys[i], ws[i]
-        hvx = ub + q * rz - r * ry  # the hub's air-relative velocity: body airspeed + omega x r
-        hvy = vb + r * rx - p * rz
-        hvz = wb + p * ry - q * rx
-        hx, hy, hz = -w * k_d * hvx, -w * k_d * hvy, -w * k_z * hvz
-        fbx, fby, fbz = fbx + hx, fby + hy, fbz + hz
-        mx = mx + ry * hz - rz * hy - k_flap * w * hvy  # r x H - k_flap w (v x e3)
-        my = my + rz * hx - rx * hz + k_flap * w * hvx
-        mz = mz + rx * hy - ry * hx
+    # rotor i at (rx_i, ry_i, rz): 1 (0, -d), 2 (-d, 0), 3 (0, d), 4 (d, 0). With S = sum w_i,
+    # X = sum w_i rx_i, Y = sum w_i ry_i and rx_i ry_i = 0 the sums of H_i and M_i are:
+    total = w1 + w2 + w3 + w4
+    xs, ys = d * (w4 - w2), d * (w3 - w1)
+    d2_13, d2_24 = d * d * (w1 + w3), d * d * (w2 + w4)  # sum w_i ry_i^2, sum w_i rx_i^2
+    sx = total * (ub + q * rz) - r * ys  # sum w_i v_ix, v_i = v_body + omega x r_i
+    sy = total * (vb - p * rz) + r * xs  # sum w_i v_iy
+    sz = total * wb + p * ys - q * xs  # sum w_i v_iz
+    fbx, fby, fbz = -k_d * sx, -k_d * sy, -k_z * sz
+    mx = -k_z * (wb * ys + p * d2_13) - rz * fby - k_flap * sy  # sum r_i x H_i - k_flap w_i (v_i x e3)
+    my = rz * fbx + k_z * (wb * xs - q * d2_24) + k_flap * sx
+    mz = -k_d * (xs * (vb - p * rz) + r * d2_24) + k_d * (ys * (ub + q * rz) - r * d2_13)
     fx = r00 * fbx + r01 * fby + r02 * fbz
     fy = r10 * fbx + r11 * fby + r12 * fbz
     fz = r20 * fbx + r21 * fby + r22 * fbz
     return fx, fy, fz, mx, my, mz
 
 
-def rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y, tau_z, fx, fy, fz, m, g, ix, iy, iz):
-    """Newton-Euler with ZYX Euler angles; returns the 12 state derivatives in :class:`S` order."""
-    sphi, cphi = np.sin(phi), np.cos(phi)
-    sth, cth = np.sin(theta), np.cos(theta)
-    spsi, cpsi = np.sin(psi), np.cos(psi)
+def attitude_trig(phi, theta, psi):
+    """(sin phi, cos phi, sin theta, cos theta, sin psi, cos psi): computed once per evaluation, shared by the terms."""
+    return np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta), np.sin(psi), np.cos(psi)
+
+
+def rigid_body_rates_trig(sphi, cphi, sth, cth, spsi, cpsi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y, tau_z,
+                          fx, fy, fz, m, g, ix, iy, iz):
+    """:func:`rigid_body_rates` given the attitude's sines and cosines (:func:`attitude_trig`)."""
     # third column of R: the body z axis in world coordinates; thrust acts along -z_b
     a_over_m = thrust / m
     ax = -(cphi * sth * cpsi + sphi * spsi) * a_over_m + fx / m
@@ -146,6 +151,12 @@ def rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y,
     q_dot = (tau_y - (ix - iz) * p * r) / iy
     r_dot = (tau_z - (iy - ix) * p * q) / iz
     return vx, vy, vz, phi_dot, theta_dot, psi_dot, ax, ay, az, p_dot, q_dot, r_dot
+
+
+def rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y, tau_z, fx, fy, fz, m, g, ix, iy, iz):
+    """Newton-Euler with ZYX Euler angles; returns the 12 state derivatives in :class:`S` order."""
+    return rigid_body_rates_trig(*attitude_trig(phi, theta, psi), vx, vy, vz, p, q, r, thrust, tau_x, tau_y, tau_z,
+                                 fx, fy, fz, m, g, ix, iy, iz)
 
 
 def _as_batch(name: str, value, last: int) -> np.ndarray:

@@ -49,9 +49,10 @@ from .state import S
 _jit = numba.njit(cache=True, error_model="numpy", inline="always")
 _rotor_wrench = _jit(dynamics.rotor_wrench)
 _air_drag = _jit(dynamics.air_drag)
-_rigid_body_rates = _jit(dynamics.rigid_body_rates)
+_attitude_trig = _jit(dynamics.attitude_trig)
+_rigid_body_rates = _jit(dynamics.rigid_body_rates_trig)
 _motor_response = _jit(dynamics.motor_response)
-_rotor_aero_wrench = _jit(dynamics.rotor_aero_wrench)
+_rotor_aero_wrench = _jit(dynamics.rotor_aero_wrench_trig)
 _action_to_omega = _jit(spaces.action_to_omega)
 _hover_reward = _jit(reward.hover_reward)
 
@@ -61,19 +62,34 @@ _TILT_LIM, _IMPACT_LIM = spaces.TILT_LIMIT, spaces.IMPACT_SPEED_LIMIT
 
 
 @_jit
-def _derivative(x, wrench, wx, wy, wz, prm, speeds, aero, out):
+def _derivative(x, wrench, wx, wy, wz, prm, speeds, out):
+    """The 12 state derivatives: rotors, linear drag and rigid body (the paper's vehicle)."""
     thrust, tx, ty, tz = wrench
+    sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(x[S.PHI], x[S.THETA], x[S.PSI])
     fx, fy, fz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, prm[P.DRAG_X], prm[P.DRAG_Y], prm[P.DRAG_Z])
-    if aero:
-        ax, ay, az, mx, my, mz = _rotor_aero_wrench(
-            x[S.PHI], x[S.THETA], x[S.PSI], x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R], wx, wy, wz,
-            speeds[0], speeds[1], speeds[2], speeds[3],
-            prm[P.ARM], prm[P.HUB_HEIGHT], prm[P.ROTOR_DRAG], prm[P.ROTOR_DRAG_Z], prm[P.FLAP],
-        )
-        fx, fy, fz, tx, ty, tz = fx + ax, fy + ay, fz + az, tx + mx, ty + my, tz + mz
     d = _rigid_body_rates(
-        x[S.PHI], x[S.THETA], x[S.PSI], x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
+        sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
         thrust, tx, ty, tz, fx, fy, fz, prm[P.MASS], prm[P.GRAVITY], prm[P.IX], prm[P.IY], prm[P.IZ],
+    )
+    for j in range(12):
+        out[j] = d[j]
+
+
+@_jit
+def _derivative_aero(x, wrench, wx, wy, wz, prm, speeds, out):
+    """:func:`_derivative` plus the rotor drag force and the rotor drag / flapping moments."""
+    thrust, tx, ty, tz = wrench
+    sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(x[S.PHI], x[S.THETA], x[S.PSI])
+    fx, fy, fz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, prm[P.DRAG_X], prm[P.DRAG_Y], prm[P.DRAG_Z])
+    ax, ay, az, mx, my, mz = _rotor_aero_wrench(
+        sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R], wx, wy, wz,
+        speeds[0], speeds[1], speeds[2], speeds[3],
+        prm[P.ARM], prm[P.HUB_HEIGHT], prm[P.ROTOR_DRAG], prm[P.ROTOR_DRAG_Z], prm[P.FLAP],
+    )
+    d = _rigid_body_rates(
+        sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
+        thrust, tx + mx, ty + my, tz + mz, fx + ax, fy + ay, fz + az,
+        prm[P.MASS], prm[P.GRAVITY], prm[P.IX], prm[P.IY], prm[P.IZ],
     )
     for j in range(12):
         out[j] = d[j]
@@ -85,6 +101,47 @@ def _wrench(speeds, prm):
 
 
 @_jit
+def _rk4_vehicle(derivative, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h, substeps, k1, k2, k3, k4, tmp,
+                 sh, sf):
+    """``substeps`` RK4 sub-steps of one vehicle; ``derivative`` is one of the _derivative functions (a
+    compile-time choice, so the ideal vehicle's code has no aerodynamics in it). Returns the impact speed."""
+    impact = 0.0
+    for _ in range(substeps):
+        w0 = _wrench(s0, pr)
+        if lag:  # exact motor speeds at the stage times t, t + h/2, t + h
+            for j in range(4):
+                sh[j] = _motor_response(s0[j], cmd[j], a_half)
+                sf[j] = _motor_response(s0[j], cmd[j], a_full)
+            wh, wf = _wrench(sh, pr), _wrench(sf, pr)
+        else:
+            for j in range(4):
+                sh[j] = s0[j]
+                sf[j] = s0[j]
+            wh, wf = w0, w0
+        derivative(x, w0, wx, wy, wz, pr, s0, k1)
+        for j in range(12):
+            tmp[j] = x[j] + 0.5 * h * k1[j]
+        derivative(tmp, wh, wx, wy, wz, pr, sh, k2)
+        for j in range(12):
+            tmp[j] = x[j] + 0.5 * h * k2[j]
+        derivative(tmp, wh, wx, wy, wz, pr, sh, k3)
+        for j in range(12):
+            tmp[j] = x[j] + h * k3[j]
+        derivative(tmp, wf, wx, wy, wz, pr, sf, k4)
+        for j in range(12):
+            x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        if x[S.Z] > 0.0:  # below the ground: put it back, at rest
+            if x[S.VZ] > impact:
+                impact = x[S.VZ]
+            x[S.Z] = 0.0
+            for j in range(S.VX, 12):
+                x[j] = 0.0
+        for j in range(4):
+            s0[j] = sf[j]
+    return impact
+
+
+@_jit
 def _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, impact):
     h = dt / substeps
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
@@ -93,43 +150,17 @@ def _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, imp
         x, pr, cmd = state[i], prm[i], command[i]
         tau = pr[P.MOTOR_TAU]
         lag = tau > 0.0
-        aero = pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0
         a_half = np.exp(-0.5 * h / tau) if lag else 0.0
         a_full = np.exp(-h / tau) if lag else 0.0
         for j in range(4):
             s0[j] = motor[i, j] if lag else cmd[j]
         wx, wy, wz = wind[i, 0], wind[i, 1], wind[i, 2]
-        impact[i] = 0.0
-        for _ in range(substeps):
-            w0 = _wrench(s0, pr)
-            if lag:
-                for j in range(4):
-                    sh[j] = _motor_response(s0[j], cmd[j], a_half)
-                    sf[j] = _motor_response(s0[j], cmd[j], a_full)
-                wh, wf = _wrench(sh, pr), _wrench(sf, pr)
-            else:
-                sh[:] = s0
-                sf[:] = s0
-                wh, wf = w0, w0
-            _derivative(x, w0, wx, wy, wz, pr, s0, aero, k1)
-            for j in range(12):
-                tmp[j] = x[j] + 0.5 * h * k1[j]
-            _derivative(tmp, wh, wx, wy, wz, pr, sh, aero, k2)
-            for j in range(12):
-                tmp[j] = x[j] + 0.5 * h * k2[j]
-            _derivative(tmp, wh, wx, wy, wz, pr, sh, aero, k3)
-            for j in range(12):
-                tmp[j] = x[j] + h * k3[j]
-            _derivative(tmp, wf, wx, wy, wz, pr, sf, aero, k4)
-            for j in range(12):
-                x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-            if x[S.Z] > 0.0:  # below the ground: put it back, at rest
-                if x[S.VZ] > impact[i]:
-                    impact[i] = x[S.VZ]
-                x[S.Z] = 0.0
-                for j in range(S.VX, 12):
-                    x[j] = 0.0
-            s0[:] = sf
+        if pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0:
+            impact[i] = _rk4_vehicle(_derivative_aero, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h, substeps,
+                                     k1, k2, k3, k4, tmp, sh, sf)
+        else:
+            impact[i] = _rk4_vehicle(_derivative, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h, substeps,
+                                     k1, k2, k3, k4, tmp, sh, sf)
         for j in range(4):
             motor[i, j] = s0[j]
 

@@ -18,21 +18,24 @@ from .vector_env import QuadHoverVectorEnv
 
 def rollout(
     policy, scenario: str | Scenario, seeds: Sequence[int], params: QuadParams | None = None,
-    max_steps: int | None = None,
+    max_steps: int | None = None, **env_kwargs,
 ) -> Trajectory:
-    """Fly ``policy`` (SB3 ``predict`` protocol, called on the (E, 12) batch) on E seeded episodes.
+    """Fly ``policy`` (SB3 ``predict`` protocol, called on the (E, obs) batch) on E seeded episodes.
 
-    ``max_steps`` cuts the episodes short (default: the scenario's duration).
+    ``max_steps`` cuts the episodes short (default: the scenario's duration). ``env_kwargs``
+    (``vehicle``, ``randomize``, ``action_history``) go to the vector env. The trajectory holds the
+    true states and the actual rotor speeds, whatever the policy measured.
     """
     scenario = get_scenario(scenario)
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("rollout needs at least one seed")
-    env = QuadHoverVectorEnv(len(seeds), scenario, params, max_episode_steps=max_steps)
+    env = QuadHoverVectorEnv(len(seeds), scenario, params, max_episode_steps=max_steps, **env_kwargs)
     sim = env.sim
     n, horizon = env.num_envs, env.max_episode_steps
     states = np.empty((n, horizon + 1, sim.state.shape[1]))
     rotor_speeds = np.zeros((n, horizon, 4))
+    applied = np.zeros((n, horizon, 4))
     wind = np.zeros((n, horizon, 3))
     length = np.zeros(n, dtype=np.int64)
     termination = np.full(n, "", dtype=object)
@@ -44,7 +47,9 @@ def rollout(
     for k in range(horizon):
         actions, policy_state = policy.predict(obs, state=policy_state, episode_start=episode_start, deterministic=True)
         episode_start = np.zeros(n, dtype=bool)
-        obs, _, terminated, truncated, info = env.step(np.asarray(actions))
+        actions = np.asarray(actions)
+        obs, _, terminated, truncated, info = env.step(actions)
+        applied[:, k] = np.clip(actions, -1.0, 1.0)
         states[:, k + 1] = sim.state
         rotor_speeds[:, k] = sim.rotor_speeds
         wind[:, k] = sim.wind
@@ -65,4 +70,5 @@ def rollout(
         target=sim.target.copy(),
         hover_omega=sim.params.hover_omega,
         gust_window=scenario.disturbance_window,
+        actions=applied[:, :last],
     )

@@ -39,6 +39,9 @@ Definitions (units in :data:`METRICS`):
 - ``horizontal_drift``: max over samples of sqrt((x - x*)^2 + (y - y*)^2).
 - ``control_effort``: mean over the L steps of mean_i ((omega_i - omega_hover) / omega_hover)^2,
   dimensionless: 0 at hover speed, 0.01 for a steady 10 % deviation on every rotor.
+- ``action_smoothness``: mean over steps k = 1..L-1 of mean_i abs(a_k,i - a_k-1,i), the policy's
+  commands (clipped to [-1, 1]) from one step to the next; NaN without recorded actions or L < 2.
+  Chattering shows here first.
 - ``crashed``: 1.0 if ``termination`` is not "" (ended by failure, not by the time limit), else 0.0.
 - ``duration``: L dt, how long the episode ran.
 
@@ -101,6 +104,7 @@ METRICS: tuple[Metric, ...] = (
     Metric("yaw_rms", "rad", "RMS yaw after the first second", True),
     Metric("horizontal_drift", "m", "max horizontal distance from the target", True),
     Metric("control_effort", "1", "mean squared relative rotor-speed deviation from hover", True),
+    Metric("action_smoothness", "1", "mean |change of the action| per step (chattering)", True),
     Metric("crashed", "1", "1 if the episode ended by failure, else 0", True),
     Metric("duration", "s", "time the episode ran", False),
 )
@@ -132,6 +136,8 @@ class Trajectory:
     """Rotor speed that holds the vehicle in hover, rad/s (reference of control_effort)."""
     gust_window: tuple[float, float] | None = None
     """(start, end) of the scenario's discrete disturbance, s from the episode start, if any."""
+    actions: np.ndarray | None = None
+    """(E, T, 4) the policy's actions (clipped to [-1, 1]), if recorded."""
 
     def __post_init__(self) -> None:
         def put(name, value):
@@ -154,6 +160,11 @@ class Trajectory:
         if target.shape != (E, 3):
             raise ValueError(f"target must have shape (E, 3) = {(E, 3)}, got {target.shape}")
         put("target", target)
+        if self.actions is not None:
+            actions = np.asarray(self.actions, dtype=np.float64)
+            if actions.shape != (E, T, N_ROTORS):
+                raise ValueError(f"actions must have shape (E, T, {N_ROTORS}) = {(E, T, N_ROTORS)}, got {actions.shape}")
+            put("actions", actions)
         length = np.asarray(self.length)
         if length.shape != (E,):
             raise ValueError(f"length must have shape (E,) = {(E,)}, got {length.shape}")
@@ -223,6 +234,7 @@ class Trajectory:
             target=np.concatenate([p.target for p in parts]),
             hover_omega=first.hover_omega,
             gust_window=first.gust_window,
+            actions=pad("actions", 0) if all(p.actions is not None for p in parts) else None,
         )
 
 
@@ -311,6 +323,13 @@ def score(traj: Trajectory) -> dict[str, np.ndarray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         effort = np.sum(np.where(ran, per_step, 0.0), axis=1) / L
 
+    smooth = np.full(E, np.nan)
+    if traj.actions is not None and traj.n_steps >= 2:
+        change = np.mean(np.abs(np.diff(traj.actions, axis=1)), axis=2)  # (E, T-1): step k+1 vs k
+        pairs = k[1:-1] < L[:, None]  # both steps ran
+        with np.errstate(invalid="ignore", divide="ignore"):
+            smooth = np.where(L >= 2, np.sum(np.where(pairs, change, 0.0), axis=1) / (L - 1), np.nan)
+
     no_step = ~has_step
     for arr in (rise, settling, steady_time, overshoot, recovery):
         arr[no_step] = np.nan
@@ -330,6 +349,7 @@ def score(traj: Trajectory) -> dict[str, np.ndarray]:
         "yaw_rms": yaw_rms,
         "horizontal_drift": drift,
         "control_effort": np.where(L > 0, effort, np.nan),
+        "action_smoothness": smooth,
         "crashed": crashed.astype(np.float64),
         "duration": L * dt,
         "termination": traj.termination.copy(),

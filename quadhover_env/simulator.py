@@ -46,7 +46,7 @@ def check_action_history(k) -> int:
 class HoverSimulator:
     """N quadrotors flying one scenario."""
 
-    def __init__(self, num_envs: int, scenario: Scenario, vehicle: Vehicle | str | None = None,
+    def __init__(self, num_envs: int, scenario: Scenario, vehicle=None,
                  substeps: int = SUBSTEPS, randomize: Randomization | str | dict | None = None,
                  action_history: int = 0, params: QuadParams | None = None):
         if int(num_envs) < 1:
@@ -55,32 +55,42 @@ class HoverSimulator:
             raise ValueError(f"substeps must be >= 1, got {substeps!r}")
         self.num_envs = n = int(num_envs)
         self.scenario = scenario
-        self.vehicle = scenario.resolve_vehicle(vehicle, params)
-        """The base vehicle (with the scenario's ``param_overrides``); each copy flies it or a draw around it."""
+        if isinstance(vehicle, (list, tuple)):  # one vehicle per copy
+            if len(vehicle) != n:
+                raise ValueError(f"vehicle: a list needs one vehicle per copy ({n}), got {len(vehicle)}")
+            bases = [scenario.resolve_vehicle(v, params) for v in vehicle]
+        else:
+            bases = [scenario.resolve_vehicle(vehicle, params)] * n
+        self.base_vehicles: list[Vehicle] = bases
+        """Each copy's base vehicle (with the scenario's ``param_overrides``); it flies it or a draw around it."""
+        self.vehicle = bases[0]
+        """The base vehicle of copy 0 (of every copy unless a list was given)."""
         self.params = self.vehicle.params
         self.randomize = get_randomization(randomize)
         if self.randomize is not None:
-            self.randomize.check(self.vehicle)
+            for base in dict.fromkeys(bases):
+                self.randomize.check(base)
         self.action_history = check_action_history(action_history)
         self.substeps = int(substeps)
         self.dt = DT
-        max_delay = max(self.vehicle.delay_steps, (self.randomize.max_delay or 0) if self.randomize else 0)
+        max_delay = max(max(b.delay_steps for b in bases), (self.randomize.max_delay or 0) if self.randomize else 0)
 
-        self.vehicles: list[Vehicle] = [self.vehicle] * n
+        self.vehicles: list[Vehicle] = list(bases)
         """The vehicle each copy flies this episode."""
         self.vehicle_values: list[dict[str, float]] = [{} for _ in range(n)]
         """The randomised values each copy drew at its last reset (empty without ``randomize``)."""
-        described = self.vehicle.describe()
-        self.description_keys: tuple[str, ...] = tuple(described)
+        self.description_keys: tuple[str, ...] = tuple(self.vehicle.describe())
         """Names of the columns of :attr:`description`."""
-        self.description = np.tile(np.array(list(described.values())), (n, 1))
+        unique = {v: (list(v.describe().values()), v.as_array(), self._hover_action(v), v.sensor.as_array()[0])
+                  for v in dict.fromkeys(bases)}
+        self.description = np.array([unique[v][0] for v in bases])
         """(N, F): every number of each copy's vehicle this episode (``Vehicle.describe``), for ``info``."""
-        self.prm = np.tile(self.vehicle.as_array(), (n, 1))
-        self.hover_action = np.full(n, self._hover_action(self.vehicle))
-        self.delay = np.full(n, self.vehicle.delay_steps, dtype=np.int64)
+        self.prm = np.array([unique[v][1] for v in bases])
+        self.hover_action = np.array([unique[v][2] for v in bases])
+        self.delay = np.array([v.delay_steps for v in bases], dtype=np.int64)
         self.line = np.zeros((n, max_delay + 1, N_ACTION))
-        self.sensing = np.full(n, self.vehicle.sensor.active)
-        self.sensor = np.tile(self.vehicle.sensor.as_array()[0], (n, 1))
+        self.sensing = np.array([v.sensor.active for v in bases])
+        self.sensor = np.array([unique[v][3] for v in bases])
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
@@ -148,9 +158,9 @@ class HoverSimulator:
                                 self.keys)
 
     def _reset_vehicle(self, i: int, rng: np.random.Generator) -> None:
-        vehicle = self.vehicle
+        vehicle = self.base_vehicles[i]
         if self.randomize is not None:
-            vehicle, self.vehicle_values[i] = self.randomize.sample(self.vehicle, rng)
+            vehicle, self.vehicle_values[i] = self.randomize.sample(vehicle, rng)
             self.vehicles[i] = vehicle
             self.prm[i] = vehicle.as_array()
             self.hover_action[i] = self._hover_action(vehicle)

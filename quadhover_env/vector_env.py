@@ -6,6 +6,7 @@ realisation, bit-identical observations, rewards and flags under the same action
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -38,7 +39,8 @@ class QuadHoverVectorEnv(VectorEnv):
             ``info["final_obs"]`` and ``info["final_info"]``, masked by ``info["_final_obs"]``).
         substeps: RK4 sub-steps per control step.
         vehicle, randomize, action_history: as for the single env (:class:`~quadhover_env.env.QuadHoverEnv`);
-            with ``randomize`` every copy draws its own vehicle at each of its resets.
+            with ``randomize`` every copy draws its own vehicle at each of its resets. ``vehicle`` may
+            also be a list of N vehicles, one per copy: many different vehicles in one kernel call.
 
     ``info`` per step: ``time`` (N,), ``wind`` (N, 3), ``wind_model`` (N,) str, ``rotor_speeds``
     (N, 4), ``altitude`` (N,), ``termination`` (N,) str, each with its ``_key`` mask, as Gymnasium's
@@ -60,7 +62,7 @@ class QuadHoverVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         substeps: int = SUBSTEPS,
         render_mode: str | None = None,
-        vehicle: str | Vehicle | None = None,
+        vehicle: str | Vehicle | Sequence[str | Vehicle] | None = None,
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
     ):

@@ -387,3 +387,22 @@ def test_env_checker_passes_with_every_realism_option():
 
     env = gym.make("QuadHover-v0", scenario="turbulence", vehicle="realistic", randomize="realistic", action_history=2)
     check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_a_list_of_vehicles_flies_one_per_copy_each_equal_to_its_single_env():
+    heavy = with_params(IDEAL, m=5.2)
+    vehicles = [IDEAL, heavy, REALISTIC, dataclasses.replace(IDEAL, delay_steps=4)]
+    vec = QuadHoverVectorEnv(4, "gust", vehicle=vehicles)
+    np.testing.assert_array_equal(vec.sim.prm[:, 0], [4.34, 5.2, 4.34, 4.34])
+    vobs, info = vec.reset(seed=0)
+    assert list(info["vehicle"]["delay_steps"]) == [0, 0, 2, 4]
+    singles = [QuadHoverEnv("gust", vehicle=v) for v in vehicles]
+    sobs = [e.reset(seed=i)[0] for i, e in enumerate(singles)]
+    for _ in range(120):
+        a = np.full((4, 4), 0.02, dtype=np.float32)
+        vobs, vrew, *_ = vec.step(a)
+        for i, e in enumerate(singles):
+            o, r, *_ = e.step(a[i])
+            assert np.array_equal(vobs[i], o) and vrew[i] == r
+    with pytest.raises(ValueError, match="one vehicle per copy"):
+        QuadHoverVectorEnv(3, "hover", vehicle=vehicles)
