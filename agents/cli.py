@@ -30,6 +30,7 @@ from .config import TrainConfig, field_docs, from_json_dict
 from .errors import UserError
 from .evaluate import EvaluateConfig
 from .reproduce import ReproduceConfig
+from .robustness import RobustnessConfig
 
 EXIT_USAGE = 2
 
@@ -135,6 +136,13 @@ def _run_compare(cfg) -> int:
     return 0
 
 
+def _run_robustness(cfg) -> int:
+    from .robustness import run
+
+    run(cfg)
+    return 0
+
+
 def _run_reproduce(cfg) -> int:
     from .reproduce import run
 
@@ -159,6 +167,8 @@ SUBCOMMANDS: dict[str, Subcommand] = {
     "evaluate": Subcommand(EvaluateConfig, _run_evaluate, "score one policy on seeded episodes of one scenario"),
     "compare": Subcommand(CompareConfig, _run_compare,
                           "every policy on identical seeded episodes of every scenario: table and plots"),
+    "robustness": Subcommand(RobustnessConfig, _run_robustness,
+                             "every policy under a grid of vehicle and wind perturbations: table and plots"),
     "reproduce": Subcommand(ReproduceConfig, _run_reproduce,
                             "the paper's hover and gust experiments: Fig 13/14-style plots, paper-vs-ours table"),
 }

@@ -94,7 +94,7 @@ def save_trajectory(path: Path, traj: Trajectory) -> None:
             np.savez_compressed(
                 f, dt=traj.dt, states=traj.states, rotor_speeds=traj.rotor_speeds, wind=traj.wind,
                 length=traj.length, termination=np.asarray(traj.termination, dtype=str), target=traj.target,
-                hover_omega=traj.hover_omega,
+                hover_omega=np.asarray(traj.hover_omega),
                 gust_window=np.asarray(traj.gust_window if traj.gust_window else (np.nan, np.nan)),
             )
 

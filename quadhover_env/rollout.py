@@ -42,6 +42,7 @@ def rollout(
     alive = np.ones(n, dtype=bool)
 
     obs, _ = env.reset(seed=seeds)
+    hover = np.array([v.params.hover_omega for v in sim.vehicles])  # this episode's vehicles (before any autoreset)
     states[:, 0] = sim.state
     policy_state, episode_start = None, np.ones(n, dtype=bool)
     for k in range(horizon):
@@ -68,7 +69,7 @@ def rollout(
         length=length,
         termination=termination.astype(str),
         target=sim.target.copy(),
-        hover_omega=sim.params.hover_omega,
+        hover_omega=float(hover[0]) if np.all(hover == hover[0]) else hover,
         gust_window=scenario.disturbance_window,
         actions=applied[:, :last],
     )

@@ -132,8 +132,9 @@ class Trajectory:
     """(E,) str, "" if the episode ran to the time limit, else the reason ("tilt", "ground_impact", ...)."""
     target: np.ndarray
     """(E, 3) NED target position, m (target altitude = -target[:, 2])."""
-    hover_omega: float
-    """Rotor speed that holds the vehicle in hover, rad/s (reference of control_effort)."""
+    hover_omega: float | np.ndarray
+    """Rotor speed that holds the vehicle in hover, rad/s (reference of control_effort): one number, or
+    (E,) when the episodes fly different vehicles."""
     gust_window: tuple[float, float] | None = None
     """(start, end) of the scenario's discrete disturbance, s from the episode start, if any."""
     actions: np.ndarray | None = None
@@ -181,8 +182,11 @@ class Trajectory:
         put("termination", termination)
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"dt must be a positive number of seconds, got {self.dt!r}")
-        if not (math.isfinite(self.hover_omega) and self.hover_omega > 0):
-            raise ValueError(f"hover_omega must be a positive rotor speed in rad/s, got {self.hover_omega!r}")
+        hover = np.asarray(self.hover_omega, dtype=np.float64)
+        if hover.shape not in ((), (E,)) or not np.all(np.isfinite(hover) & (hover > 0)):
+            raise ValueError(f"hover_omega must be a positive rotor speed in rad/s (one, or one per episode: {E}), "
+                             f"got {self.hover_omega!r}")
+        put("hover_omega", float(hover) if hover.ndim == 0 else hover)
         if self.gust_window is not None:
             start, end = (float(v) for v in self.gust_window)
             if not (0 <= start <= end):
@@ -208,11 +212,14 @@ class Trajectory:
             raise ValueError("concatenate needs at least one Trajectory")
         first = parts[0]
         for p in parts[1:]:
-            if (p.dt, p.hover_omega, p.gust_window) != (first.dt, first.hover_omega, first.gust_window):
+            if (p.dt, p.gust_window) != (first.dt, first.gust_window):
                 raise ValueError(
-                    "concatenate needs equal dt, hover_omega and gust_window in every part; got "
-                    f"{(p.dt, p.hover_omega, p.gust_window)} vs {(first.dt, first.hover_omega, first.gust_window)}"
+                    "concatenate needs equal dt and gust_window in every part; got "
+                    f"{(p.dt, p.gust_window)} vs {(first.dt, first.gust_window)}"
                 )
+        hovers = [np.broadcast_to(np.asarray(p.hover_omega, dtype=np.float64), (p.n_episodes,)) for p in parts]
+        hover = np.concatenate(hovers)
+        hover_omega = float(hover[0]) if np.all(hover == hover[0]) else hover
         T = max(p.n_steps for p in parts)
 
         def pad(name, extra):
@@ -232,7 +239,7 @@ class Trajectory:
             length=np.concatenate([p.length for p in parts]),
             termination=np.concatenate([p.termination for p in parts]),
             target=np.concatenate([p.target for p in parts]),
-            hover_omega=first.hover_omega,
+            hover_omega=hover_omega,
             gust_window=first.gust_window,
             actions=pad("actions", 0) if all(p.actions is not None for p in parts) else None,
         )
@@ -318,7 +325,8 @@ def score(traj: Trajectory) -> dict[str, np.ndarray]:
     drift = np.max(np.where(valid, np.hypot(dx, dy), -np.inf), axis=1)
 
     ran = k[:-1] < L[:, None]
-    rel = (traj.rotor_speeds - traj.hover_omega) / traj.hover_omega
+    hover = np.broadcast_to(np.asarray(traj.hover_omega, dtype=np.float64), (E,))[:, None, None]
+    rel = (traj.rotor_speeds - hover) / hover
     per_step = np.mean(rel**2, axis=2)
     with np.errstate(invalid="ignore", divide="ignore"):
         effort = np.sum(np.where(ran, per_step, 0.0), axis=1) / L

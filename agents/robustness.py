@@ -1,0 +1,257 @@
+"""``quadhover robustness``: every policy on the same seeded episodes under a grid of perturbations.
+
+For each scenario, policy and perturbation (:mod:`agents.perturbations`, default
+:data:`~agents.perturbations.DEFAULT_GRID`) the same ``--episodes`` seeds are flown; the policies are
+never told the perturbation (they are built for the nominal vehicle). All perturbations that change
+only the vehicle fly in one batch (one vector env whose copies carry different vehicles, one kernel
+call per step); a wind change is one more batch.
+
+Writes to ``--out``:
+
+| file | what |
+|------|------|
+| ``robustness.md`` | per scenario and metric: perturbation x policy (crashes k/E; IQM [95 % CI]) |
+| ``robustness.csv``, ``robustness.json`` | one row per episode: perturbation, scenario, policy, seed, metrics |
+| ``summary.json`` | the tables' numbers |
+| ``degradation_<family>.png`` | altitude IAE vs magnitude per scenario, a line per policy, crashes marked |
+| ``config.json`` | the run's configuration |
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quadhover_env import SCENARIOS, get_vehicle
+from quadhover_env.rollout import rollout
+from quadhover_env.scoring import METRICS, score
+
+from .atomic import atomic_write, atomic_write_json, atomic_write_text
+from .compare import _fmt
+from .config import parse_vehicle
+from .errors import UserError
+from .evaluate import rows_to_csv, seeds_for
+from .perturbations import DEFAULT_GRID, Perturbation, parse_perturbation
+from .policies import BUILTIN, make_policy
+from .stats import stratified_iqm_ci
+
+DEFAULT_POLICIES = ("pretrained", "fuzzy", "fuzzy-tuned", "pid", "lqr")
+ROBUSTNESS_SCENARIOS = ("hover", "gust", "tilted", "turbulence")
+TABLE_METRICS = ("crashed", "iae", "gust_peak_deviation", "control_effort", "action_smoothness")
+"""The tables of robustness.md (gust_peak_deviation only where the scenario has a gust window)."""
+
+
+@dataclass
+class RobustnessConfig:
+    """Every policy on identical seeded episodes under each perturbation of a grid."""
+
+    policies: tuple[str, ...] = DEFAULT_POLICIES
+    """Policies: fuzzy, fuzzy-tuned, pid, lqr, pretrained, or paths to model .zip files."""
+    scenarios: tuple[str, ...] = ROBUSTNESS_SCENARIOS
+    """Scenarios to run."""
+    grid: tuple[str, ...] = DEFAULT_GRID
+    """Perturbations (agents/perturbations.py): nominal, FIELD*F, FIELD=V, noise*F, updraft*F,
+    dryden=I, vehicle=NAME, joined by + to combine."""
+    vehicle: str = "ideal"
+    """Base vehicle the perturbations are applied to (ideal or realistic)."""
+    episodes: int = 20
+    """Episodes per scenario and perturbation; episode i is seeded seed + i for every policy."""
+    seed: int = 0
+    """Seed of the first episode."""
+    max_steps: int = 0
+    """Cut every episode at this many steps (0: the scenario's duration); for quick looks."""
+    bootstrap: int = 1000
+    """Bootstrap resamples for the 95 % intervals."""
+    out: str = "runs/robustness"
+    """Output directory."""
+    plots: bool = True
+    """Write the degradation plots."""
+
+
+def _validate(cfg: RobustnessConfig) -> tuple[list[Perturbation], list[str]]:
+    for scen in cfg.scenarios:
+        if scen not in SCENARIOS:
+            raise UserError(f"unknown scenario {scen!r}; valid: {', '.join(SCENARIOS)}")
+    if len(set(cfg.scenarios)) != len(cfg.scenarios) or len(set(cfg.policies)) != len(cfg.policies):
+        raise UserError("a scenario or policy is listed twice")
+    for pol in cfg.policies:
+        if pol not in BUILTIN and not pol.endswith(".zip"):
+            raise UserError(f"unknown policy {pol!r}; valid: {', '.join(BUILTIN)}, or a path to a model .zip")
+    try:
+        parse_vehicle(cfg.vehicle)
+        grid = [parse_perturbation(s) for s in cfg.grid]
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    if not grid:
+        raise UserError("--grid is empty; give at least one perturbation (e.g. nominal)")
+    if len({p.spec for p in grid}) != len(grid):
+        raise UserError("--grid lists a perturbation twice")
+    if cfg.bootstrap < 1 or cfg.max_steps < 0:
+        raise UserError("--bootstrap must be >= 1 and --max-steps >= 0")
+    return grid, list(cfg.scenarios)
+
+
+def _batches(grid: list[Perturbation], scenario) -> list[tuple[object, list[Perturbation]]]:
+    """Group the applicable perturbations by the scenario they fly (vehicle-only ones share one batch)."""
+    groups: dict = defaultdict(list)
+    for p in grid:
+        if p.applies_to(scenario):
+            groups[p.scenario(scenario)].append(p)
+    return list(groups.items())
+
+
+def run_grid(cfg: RobustnessConfig) -> tuple[dict, list[dict], list[Perturbation]]:
+    """Fly the grid; returns ({(policy, scenario, spec): scores}, per-episode rows, grid)."""
+    grid, scenarios = _validate(cfg)
+    seeds = seeds_for(cfg.episodes, cfg.seed)
+    base = get_vehicle(cfg.vehicle)
+    policies = {name: make_policy(name) for name in cfg.policies}
+    results, rows = {}, []
+    for scen_name in scenarios:
+        for scen, perts in _batches(grid, SCENARIOS[scen_name]):
+            vehicles = [p.vehicle(base) for p in perts for _ in seeds]
+            try:
+                scen.resolve_vehicle(vehicles[0])
+                for v in dict.fromkeys(vehicles):
+                    v.params.max_omega  # noqa: B018  (a QuadParams is validated on construction)
+            except ValueError as e:
+                raise UserError(str(e)) from None
+            for name, policy in policies.items():
+                traj = rollout(policy, scen, seeds * len(perts), max_steps=cfg.max_steps or None,
+                               vehicle=vehicles, **getattr(policy, "env_kwargs", {}))
+                scores = score(traj)
+                for j, p in enumerate(perts):
+                    part = {k: v[j * len(seeds):(j + 1) * len(seeds)] for k, v in scores.items()}
+                    results[(name, scen_name, p.spec)] = part
+                    for i, seed in enumerate(seeds):
+                        row = {"perturbation": p.spec, "family": p.family, "magnitude": p.magnitude,
+                               "scenario": scen_name, "policy": name, "seed": seed}
+                        row.update({m.key: float(part[m.key][i]) for m in METRICS})
+                        row["termination"] = str(part["termination"][i])
+                        rows.append(row)
+    return results, rows, grid
+
+
+def summarize(results: dict, cfg: RobustnessConfig, grid: list[Perturbation]) -> dict:
+    """{scenario: {metric: {perturbation: {policy: (value, low, high)}}}}; crashes as (count, n, nan)."""
+    out: dict = {}
+    for scen in cfg.scenarios:
+        out[scen] = {}
+        for key in TABLE_METRICS:
+            table: dict = {}
+            for p in grid:
+                cells = {}
+                for pol in cfg.policies:
+                    scores = results.get((pol, scen, p.spec))
+                    if scores is None:
+                        continue
+                    v = scores[key]
+                    cells[pol] = (float(v.sum()), float(v.size), float("nan")) if key == "crashed" \
+                        else stratified_iqm_ci([v], n_boot=cfg.bootstrap, seed=cfg.seed)
+                if cells:
+                    table[p.spec] = cells
+            if any(not np.isnan(c[0]) for cells in table.values() for c in cells.values()):
+                out[scen][key] = table
+    return out
+
+
+def markdown(summary: dict, cfg: RobustnessConfig) -> str:
+    units = {m.key: m.unit for m in METRICS}
+    descr = {m.key: m.description for m in METRICS}
+    lines = [f"# Robustness: {len(cfg.policies)} policies, base vehicle `{cfg.vehicle}`, "
+             f"{cfg.episodes} seeded episodes per cell (seeds {cfg.seed}..{cfg.seed + cfg.episodes - 1}, "
+             "the same for every policy and perturbation)", "",
+             "Crashes count episodes; other cells are IQM [95 % percentile-bootstrap CI] over the episodes "
+             "(crashed episodes scored on the samples they have). The policies are never told the perturbation.", ""]
+    for scen, tables in summary.items():
+        lines += [f"## {scen}", ""]
+        for key, table in tables.items():
+            unit = f" ({units[key]})" if units.get(key) else ""
+            lines += [f"### {key}{unit}: {descr[key]}", "",
+                      "| perturbation | " + " | ".join(cfg.policies) + " |", "|---|" + "---:|" * len(cfg.policies)]
+            for spec, cells in table.items():
+                row = []
+                for pol in cfg.policies:
+                    v, lo, hi = cells.get(pol, (np.nan, np.nan, np.nan))
+                    if key == "crashed":
+                        row.append(f"**{v:.0f}/{lo:.0f}**" if v > 0 else f"{v:.0f}/{lo:.0f}")
+                    elif np.isnan(v) or lo == hi == v:
+                        row.append(_fmt(v))
+                    else:
+                        row.append(f"{_fmt(v)} [{_fmt(lo)}, {_fmt(hi)}]")
+                lines.append(f"| `{spec}` | " + " | ".join(row) + " |")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbation], out: Path) -> list[Path]:
+    """One PNG per perturbation family: IAE (IQM) vs magnitude per scenario, a line per policy; crashes marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    nominal = next((p for p in grid if p.family == "nominal"), None)
+    families: dict[str, list[Perturbation]] = defaultdict(list)
+    for p in grid:
+        if p.family != "nominal" and len(p.changes) == 1 and np.isfinite(p.magnitude):
+            families[p.family].append(p)
+    written = []
+    for family, perts in families.items():
+        scens = [s for s in cfg.scenarios if any(p.spec in summary[s].get("iae", {}) for p in perts)]
+        if not scens:
+            continue
+        fig, axes = plt.subplots(1, len(scens), figsize=(4.2 * len(scens), 3.6), squeeze=False)
+        for ax, scen in zip(axes[0], scens):
+            iae, crashed = summary[scen].get("iae", {}), summary[scen]["crashed"]
+            points = ([(1.0 if family not in ("motor_tau", "delay_steps") else 0.0, nominal)] if nominal else []) \
+                + [(p.magnitude, p) for p in perts]
+            points = sorted((m, p) for m, p in points if p.spec in iae)
+            for pol in cfg.policies:
+                xs = [m for m, _ in points]
+                ys = [iae[p.spec][pol][0] for _, p in points]
+                line, = ax.plot(xs, ys, marker="o", ms=3, label=pol)
+                for (m, p), y in zip(points, ys):
+                    k = crashed[p.spec][pol][0]
+                    if k > 0:
+                        ax.plot(m, y if np.isfinite(y) else np.nan, "x", color=line.get_color(), ms=6 + k / 2, mew=2)
+                        ax.annotate(f"{k:.0f}", (m, y), textcoords="offset points", xytext=(4, 4), fontsize=7,
+                                    color=line.get_color())
+            ax.set_title(scen)
+            ax.set_xlabel({"motor_tau": "motor time constant (s)", "delay_steps": "delay (steps of 10 ms)"}
+                          .get(family, f"{family} (x nominal)"))
+            ax.set_ylabel("altitude IAE, IQM (m s)")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3)
+        axes[0][0].legend(fontsize=7)
+        fig.suptitle(f"Degradation under {family} (x: crashed episodes, count beside)", fontsize=10)
+        fig.tight_layout()
+        path = out / f"degradation_{family}.png"
+        atomic_write(path, lambda tmp, f=fig: f.savefig(tmp, dpi=100, format="png"))
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def run(cfg: RobustnessConfig) -> dict:
+    """Run the benchmark and write every output; returns the summary."""
+    start = time.perf_counter()
+    results, rows, grid = run_grid(cfg)
+    summary = summarize(results, cfg, grid)
+    table = markdown(summary, cfg)
+    out = Path(cfg.out)
+    atomic_write_json(out / "config.json", asdict(cfg))
+    atomic_write_text(out / "robustness.md", table + "\n")
+    atomic_write_text(out / "robustness.csv", rows_to_csv(rows))
+    atomic_write_json(out / "robustness.json", rows)
+    atomic_write_json(out / "summary.json", summary)
+    if cfg.plots:
+        degradation_plots(summary, cfg, grid, out)
+    print(table)
+    print(f"robustness: {len(cfg.policies)} policies x {len(cfg.scenarios)} scenarios x {len(grid)} perturbations x "
+          f"{cfg.episodes} episodes in {time.perf_counter() - start:.1f} s; wrote {out}/")
+    return summary

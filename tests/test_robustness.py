@@ -1,0 +1,122 @@
+"""``quadhover robustness`` and the perturbation specs."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from agents.cli import main
+from agents.perturbations import DEFAULT_GRID, parse_perturbation
+from quadhover_env import SCENARIOS, VEHICLES
+from quadhover_env.wind import StepGust
+
+IDEAL = VEHICLES["ideal"]
+
+
+def test_default_grid_has_every_row_the_benchmark_documents():
+    grid = [parse_perturbation(s) for s in DEFAULT_GRID]
+    families = {p.family for p in grid}
+    assert {"nominal", "m", "inertia", "b", "motor_tau", "delay_steps", "noise", "updraft", "dryden",
+            "vehicle"} <= families
+    assert sorted(p.magnitude for p in grid if p.family == "m") == [0.8, 1.2, 1.5]
+    assert sorted(p.magnitude for p in grid if p.family == "delay_steps") == [1, 3, 5]
+
+
+def test_perturbations_change_the_vehicle_or_the_wind_as_specified():
+    p = parse_perturbation("m*1.5")
+    assert p.vehicle(IDEAL).params.m == pytest.approx(1.5 * IDEAL.params.m)
+    assert p.vehicle(IDEAL).params.max_omega == IDEAL.params.max_omega  # the motor limit stays
+    v = parse_perturbation("inertia*0.7").vehicle(IDEAL)
+    assert (v.params.Ix, v.params.Iy, v.params.Iz) == pytest.approx((0.7 * 0.082, 0.7 * 0.0845, 0.7 * 0.1377))
+    assert parse_perturbation("motor_tau=0.1").vehicle(IDEAL).params.motor_tau == 0.1
+    assert parse_perturbation("delay_steps=5").vehicle(IDEAL).delay_steps == 5
+    noisy = parse_perturbation("noise*2").vehicle(IDEAL)
+    assert noisy.sensor.position == pytest.approx(2 * VEHICLES["realistic"].sensor.position)
+    assert parse_perturbation("vehicle=realistic").vehicle(IDEAL) == VEHICLES["realistic"]
+    combo = parse_perturbation("m*1.2+delay_steps=2").vehicle(IDEAL)
+    assert combo.delay_steps == 2 and combo.params.m == pytest.approx(1.2 * IDEAL.params.m)
+    up = parse_perturbation("updraft*3")
+    assert up.applies_to(SCENARIOS["gust"]) and not up.applies_to(SCENARIOS["hover"])
+    gust = up.scenario(SCENARIOS["gust"]).wind
+    assert isinstance(gust, StepGust) and gust.speed == pytest.approx(3 * SCENARIOS["gust"].wind.speed)
+    severe = parse_perturbation("dryden=severe")
+    assert severe.scenario(SCENARIOS["turbulence"]).wind.intensity == "severe"
+    assert not severe.applies_to(SCENARIOS["gust"])
+    # other levels than the documented grid work the same way
+    assert parse_perturbation("k*1.3").vehicle(IDEAL).params.k == pytest.approx(1.3 * IDEAL.params.k)
+    assert parse_perturbation("k_flap=1e-5").vehicle(IDEAL).aero.k_flap == 1e-5
+
+
+@pytest.mark.parametrize("spec, match", [
+    ("mass*1.2", "unknown field 'mass'"),
+    ("m", "FIELD\\*FACTOR"),
+    ("m*abc", "not a number"),
+    ("m*-1", ">= 0"),
+    ("delay_steps=1.5", "whole number"),
+    ("motor_tau*2", "takes a value"),
+    ("noise=2", "takes a factor"),
+    ("vehicle=shiny", "vehicle=NAME"),
+    ("dryden=extreme", "dryden=light"),
+])
+def test_bad_perturbation_specs_name_the_problem(spec, match):
+    with pytest.raises(ValueError, match=match):
+        parse_perturbation(spec)
+
+
+def test_robustness_on_a_tiny_grid_writes_its_files(tmp_path, capsys):
+    out = tmp_path / "rob"
+    code = main(["robustness", "--policies", "pid", "fuzzy", "--scenarios", "hover", "gust",
+                 "--grid", "nominal", "m*1.5", "delay_steps=3", "updraft*3", "--episodes", "3",
+                 "--max-steps", "300", "--bootstrap", "50", "--out", str(out)])
+    assert code == 0
+    for name in ("robustness.md", "robustness.csv", "robustness.json", "summary.json", "config.json",
+                 "degradation_m.png", "degradation_delay_steps.png"):
+        assert (out / name).is_file(), name
+    rows = list(csv.DictReader(open(out / "robustness.csv")))
+    # hover: 3 perturbations (updraft n/a); gust: 4; x 2 policies x 3 episodes
+    assert len(rows) == (3 + 4) * 2 * 3
+    assert {r["perturbation"] for r in rows if r["scenario"] == "hover"} == {"nominal", "m*1.5", "delay_steps=3"}
+    md = (out / "robustness.md").read_text()
+    assert "## hover" in md and "`m*1.5`" in md and "action_smoothness" in md
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["gust"]["crashed"]["m*1.5"]["pid"][1] == 3
+
+
+def test_robustness_batches_equal_separate_runs(tmp_path):
+    """Vehicles of a batch do not interact: a perturbation's episodes equal its own evaluate run."""
+    from agents.evaluate import evaluate_policy
+    from agents.policies import make_policy
+    from agents.robustness import RobustnessConfig, run_grid
+
+    cfg = RobustnessConfig(policies=("pid",), scenarios=("hover",), grid=("nominal", "m*1.2", "motor_tau=0.05"),
+                           episodes=2, max_steps=200)
+    results, _, _ = run_grid(cfg)
+    heavy = dataclasses.replace(IDEAL, params=dataclasses.replace(IDEAL.params, m=IDEAL.params.m * 1.2))
+    scen = dataclasses.replace(SCENARIOS["hover"], duration=2.0)
+    _, alone = evaluate_policy(make_policy("pid"), scen, [0, 1], vehicle=heavy)
+    np.testing.assert_array_equal(results[("pid", "hover", "m*1.2")]["iae"], alone["iae"])
+    np.testing.assert_array_equal(results[("pid", "hover", "m*1.2")]["control_effort"], alone["control_effort"])
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--grid", "mass*2"], "unknown field"),
+    (["--policies", "nosuch"], "unknown policy"),
+    (["--scenarios", "space"], "unknown scenario"),
+    (["--vehicle", "shiny"], "unknown vehicle"),
+    (["--grid", "nominal", "nominal"], "twice"),
+])
+def test_robustness_bad_input_is_one_line_exit_2(args, match, capsys, tmp_path):
+    assert main(["robustness", "--out", str(tmp_path / "x"), *args]) == 2
+    err = capsys.readouterr().err
+    assert match in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", ["train", "evaluate", "compare", "robustness"])
+def test_every_command_takes_vehicle(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    assert "--vehicle" in capsys.readouterr().out
