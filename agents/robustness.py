@@ -208,9 +208,9 @@ def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbat
         fig, axes = plt.subplots(1, len(scens), figsize=(4.2 * len(scens), 3.6), squeeze=False)
         for ax, scen in zip(axes[0], scens):
             iae, crashed = summary[scen].get("iae", {}), summary[scen]["crashed"]
-            points = ([(1.0 if family not in ("motor_tau", "delay_steps") else 0.0, nominal)] if nominal else []) \
-                + [(p.magnitude, p) for p in perts]
-            points = sorted((m, p) for m, p in points if p.spec in iae)
+            at_nominal = 0.0 if family in ("motor_tau", "delay_steps", "noise") else 1.0  # no lag, delay, noise
+            points = ([(at_nominal, nominal)] if nominal else []) + [(p.magnitude, p) for p in perts]
+            points = sorted(((m, p) for m, p in points if p.spec in iae), key=lambda mp: mp[0])
             for pol in cfg.policies:
                 xs = [m for m, _ in points]
                 ys = [iae[p.spec][pol][0] for _, p in points]
@@ -222,8 +222,9 @@ def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbat
                         ax.annotate(f"{k:.0f}", (m, y), textcoords="offset points", xytext=(4, 4), fontsize=7,
                                     color=line.get_color())
             ax.set_title(scen)
-            ax.set_xlabel({"motor_tau": "motor time constant (s)", "delay_steps": "delay (steps of 10 ms)"}
-                          .get(family, f"{family} (x nominal)"))
+            ax.set_xlabel({"motor_tau": "motor time constant (s)", "delay_steps": "delay (steps of 10 ms)",
+                           "noise": "sensor noise (x realistic preset)",
+                           "dryden": "Dryden W20 (x moderate)"}.get(family, f"{family} (x nominal)"))
             ax.set_ylabel("altitude IAE, IQM (m s)")
             ax.set_yscale("log")
             ax.grid(alpha=0.3)

@@ -2,6 +2,12 @@
 
     python benchmarks/bench_env.py            # single env vs CartPole-v1, vector env at N = 1 .. 4096
     python benchmarks/bench_env.py --numpy    # also the pure-numpy RK4 step (why the kernel is compiled)
+    python benchmarks/bench_env.py --vehicles # N = 4096: ideal vs realistic vehicles, and the pre-realism kernel
+
+``--vehicles`` times, at N = 4096 on gust and turbulence, the vector env with the ideal vehicle, the
+``realistic`` one and ``realistic`` + domain randomisation (every realism stage on), and the
+kernel alone against ``benchmarks/reference_kernel_v0.py`` (the ideal-only kernel of commit f68c01d)
+in the same process, so "the ideal preset is no slower than before" is a ratio.
 
 Prints a Markdown table. The single-env figure that matters is the ratio to CartPole-v1 (both
 through ``gym.make``, random actions sampled the same way), because this machine's speed varies.
@@ -37,8 +43,9 @@ def steps_per_second(env_id: str, seconds: float, **kwargs) -> float:
     return n / (time.perf_counter() - start)
 
 
-def vector_steps_per_second(num_envs: int, seconds: float, scenario: str) -> float:
-    env = gym.make_vec("QuadHover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", scenario=scenario)
+def vector_steps_per_second(num_envs: int, seconds: float, scenario: str, **env_kwargs) -> float:
+    env = gym.make_vec("QuadHover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", scenario=scenario,
+                       **env_kwargs)
     env.reset(seed=0)
     action = np.full((num_envs, 4), -0.049, dtype=np.float32)
     env.step(action)  # compile / warm up
@@ -63,12 +70,66 @@ def numpy_rk4_steps_per_second(num_envs: int, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
+def kernel_seconds_per_step(num_envs: int, seconds: float, scenario: str, reference: bool) -> float:
+    """Wall time of one kernel call (plus the wind update), ideal vehicle: today's kernel or the v0 reference."""
+    from quadhover_env.scenarios import SCENARIOS
+    from quadhover_env.simulator import HoverSimulator
+
+    sim = HoverSimulator(num_envs, SCENARIOS[scenario])
+    sim.reset(np.arange(num_envs), [np.random.default_rng(i) for i in range(num_envs)])
+    action = np.full((num_envs, 4), -0.049)
+    if reference:
+        import reference_kernel_v0 as ref
+
+        prm = QuadParams().as_array()[:12].copy()
+
+        def step():
+            sim.wind[:] = sim._wind_process.velocity(sim.steps * sim.dt)
+            ref.step(sim.state, action, sim.wind, sim.target, prm, sim.dt, 1, float(sim.hover_action[0]), sim.obs,
+                     sim.reward, sim.code, sim.rotor_speeds)
+    else:
+        def step():
+            sim.step(action)
+    step()
+    n, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(20):
+            step()
+        n += 20
+    return (time.perf_counter() - start) / n
+
+
+def vehicles_table(seconds: float) -> None:
+    n = 4096
+    print(f"| N = {n} | scenario | env-steps/s | vs ideal |")
+    print("|---|---|---:|---:|")
+    for scenario in ("gust", "turbulence"):
+        ideal = vector_steps_per_second(n, seconds, scenario)
+        print(f"| ideal vehicle | {scenario} | {ideal:,.0f} | 1.00 |")
+        for label, kw in (("realistic", dict(vehicle="realistic")),
+                          ("realistic + randomize realistic", dict(vehicle="realistic", randomize="realistic"))):
+            v = vector_steps_per_second(n, seconds, scenario, **kw)
+            print(f"| {label} | {scenario} | {v:,.0f} | {v / ideal:.2f} |")
+    print()
+    print("| N = 4096, ideal vehicle, simulator step (wind + kernel) | scenario | ms per step | today / v0 |")
+    print("|---|---|---:|---:|")
+    for scenario in ("gust", "turbulence"):
+        ref = kernel_seconds_per_step(n, seconds, scenario, reference=True)
+        now = kernel_seconds_per_step(n, seconds, scenario, reference=False)
+        print(f"| v0 kernel (f68c01d) | {scenario} | {ref * 1e3:.3f} | |")
+        print(f"| today's kernel | {scenario} | {now * 1e3:.3f} | {now / ref:.2f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     parser.add_argument("--scenario", default="turbulence", help="scenario for the QuadHover rows (wind included)")
     parser.add_argument("--numpy", action="store_true", help="also time the pure-numpy RK4 step")
+    parser.add_argument("--vehicles", action="store_true", help="only the ideal-vs-realistic and v0-kernel tables")
     args = parser.parse_args()
+    if args.vehicles:
+        vehicles_table(args.seconds)
+        return
 
     steps_per_second("QuadHover-v0", 0.5, scenario=args.scenario)  # compile the kernel first
     cart = steps_per_second("CartPole-v1", args.seconds)

@@ -99,6 +99,28 @@ def test_sac_trains_and_its_model_flies_through_the_evaluation_harness(tmp_path)
     assert np.isfinite(trajectory.states[0, : trajectory.length[0] + 1]).all()
 
 
+def test_train_on_a_randomized_realistic_vehicle_with_action_history(tmp_path):
+    """--vehicle/--randomize/--action-history reach the envs; the model is flown with its history length."""
+    from agents.policies import load_sb3_policy
+    from quadhover_env.rollout import rollout
+
+    dist = tmp_path / "dist.json"
+    dist.write_text(json.dumps({"m": {"relative": [-0.1, 0.1]}, "motor_tau": [0.02, 0.06], "delay_steps": [0, 2]}))
+    out = tmp_path / "robust"
+    code = main(["train", "--scenario", "hover", "--timesteps", "256", "--n-envs", "4", "--n-steps", "64",
+                 "--batch-size", "64", "--n-epochs", "1", "--net-arch", "8", "--eval-freq", "0", "--checkpoint-freq",
+                 "0", "--vehicle", "realistic", "--randomize", str(dist), "--action-history", "3",
+                 "--out", str(out), "--no-progress-bar", "--verbose", "0"])
+    assert code == 0
+    config = json.loads((out / "config.json").read_text())
+    assert (config["vehicle"], config["randomize"], config["action_history"]) == ("realistic", str(dist), 3)
+    policy = load_sb3_policy(out / "model.zip")
+    assert policy.env_kwargs == {"action_history": 3}
+    assert policy.model.observation_space.shape == (24,)
+    traj = rollout(policy, "hover", [0, 1], max_steps=30, vehicle="realistic", **policy.env_kwargs)
+    assert traj.length.max() > 0
+
+
 def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
@@ -143,6 +165,10 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     (["--resume", "CORRUPT"], "not an SB3 model zip"),
     (["--resume", "TRUNCATED"], "cannot load PPO model"),
     (["--resume", "NO_NORMALIZER"], "VecNormalize statistics"),
+    (["--vehicle", "shiny"], "unknown vehicle 'shiny'; valid: ideal, realistic"),
+    (["--randomize", "wild"], "unknown randomize 'wild'"),
+    (["--randomize", "MISSING.json"], "cannot read"),
+    (["--action-history", "-1"], "--action-history must be an int in [0, 100]"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     import zipfile

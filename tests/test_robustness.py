@@ -70,16 +70,18 @@ def test_bad_perturbation_specs_name_the_problem(spec, match):
 def test_robustness_on_a_tiny_grid_writes_its_files(tmp_path, capsys):
     out = tmp_path / "rob"
     code = main(["robustness", "--policies", "pid", "fuzzy", "--scenarios", "hover", "gust",
-                 "--grid", "nominal", "m*1.5", "delay_steps=3", "updraft*3", "--episodes", "3",
+                 "--grid", "nominal", "m*1.5", "delay_steps=3", "updraft*3", "noise*1", "--episodes", "3",
                  "--max-steps", "300", "--bootstrap", "50", "--out", str(out)])
     assert code == 0
     for name in ("robustness.md", "robustness.csv", "robustness.json", "summary.json", "config.json",
                  "degradation_m.png", "degradation_delay_steps.png"):
         assert (out / name).is_file(), name
     rows = list(csv.DictReader(open(out / "robustness.csv")))
-    # hover: 3 perturbations (updraft n/a); gust: 4; x 2 policies x 3 episodes
-    assert len(rows) == (3 + 4) * 2 * 3
-    assert {r["perturbation"] for r in rows if r["scenario"] == "hover"} == {"nominal", "m*1.5", "delay_steps=3"}
+    # hover: 4 perturbations (updraft n/a); gust: 5; x 2 policies x 3 episodes
+    assert len(rows) == (4 + 5) * 2 * 3
+    assert {r["perturbation"] for r in rows if r["scenario"] == "hover"} == {"nominal", "m*1.5", "delay_steps=3",
+                                                                             "noise*1"}
+    assert (out / "degradation_noise.png").is_file()
     md = (out / "robustness.md").read_text()
     assert "## hover" in md and "`m*1.5`" in md and "action_smoothness" in md
     summary = json.loads((out / "summary.json").read_text())
