@@ -49,7 +49,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from quadhover_env.dynamics import rigid_body_rates
+from quadhover_env.dynamics import attitude_trig, rigid_body_rates, rigid_body_rates_trig
 from quadhover_env.params import QuadParams
 from quadhover_env.spaces import N_ACTION, O, omega_to_action
 from quadhover_env.state import S
@@ -82,7 +82,16 @@ def euler_rates(phi, theta, p, q, r):
     return rates[S.PHI], rates[S.THETA], rates[S.PSI]
 
 
-_rigid_body_rates = numba.njit(cache=True, inline="always")(rigid_body_rates)
+_attitude_trig = numba.njit(cache=True, inline="always")(attitude_trig)
+_rigid_body_rates_trig = numba.njit(cache=True, inline="always")(rigid_body_rates_trig)
+
+
+@numba.njit(cache=True, inline="always")
+def _rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tx, ty, tz, fx, fy, fz, m, g, ix, iy, iz):
+    """:func:`quadhover_env.dynamics.rigid_body_rates`, compiled (it composes two element-wise functions)."""
+    sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(phi, theta, psi)
+    return _rigid_body_rates_trig(sphi, cphi, sth, cth, spsi, cpsi, vx, vy, vz, p, q, r, thrust, tx, ty, tz,
+                                  fx, fy, fz, m, g, ix, iy, iz)
 _omega_to_action = numba.njit(cache=True)(omega_to_action)
 
 
