@@ -43,18 +43,37 @@ def steps_per_second(env_id: str, seconds: float, **kwargs) -> float:
     return n / (time.perf_counter() - start)
 
 
-def vector_steps_per_second(num_envs: int, seconds: float, scenario: str, **env_kwargs) -> float:
+def vector_steps_per_second(num_envs: int, seconds: float, scenario: str, repeats: int = 5, **env_kwargs) -> float:
+    """Best of ``repeats`` windows of ``seconds / repeats``: this machine's speed varies by +-30 % from
+    second to second (a shared VM), and the best window is the env's own cost.
+
+    Every copy flies its own hover command (the open-loop analogue of a hovering policy), so episodes
+    end as they would under a good policy, not because a constant command suits one vehicle only.
+    """
+    rate, _ = _vector_rate(num_envs, seconds, scenario, repeats, **env_kwargs)
+    return rate
+
+
+def _vector_rate(num_envs, seconds, scenario, repeats, **env_kwargs):
     env = gym.make_vec("QuadHover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", scenario=scenario,
                        **env_kwargs)
     env.reset(seed=0)
-    action = np.full((num_envs, 4), -0.049, dtype=np.float32)
+    hover = env.unwrapped.sim.hover_action if hasattr(env, "unwrapped") else env.sim.hover_action
+    action = np.empty((num_envs, 4), dtype=np.float32)
+    np.copyto(action, hover[:, None])
     env.step(action)  # compile / warm up
-    n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        for _ in range(20):
-            env.step(action)
-        n += 20 * num_envs
-    return n / (time.perf_counter() - start)
+    best, resets, steps = 0.0, 0, 0
+    for _ in range(repeats):
+        n, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds / repeats:
+            for _ in range(20):
+                np.copyto(action, hover[:, None])
+                _, _, terminated, truncated, _ = env.step(action)
+                resets += int(np.count_nonzero(terminated | truncated))
+            n += 20 * num_envs
+        steps += n
+        best = max(best, n / (time.perf_counter() - start))
+    return best, resets / steps
 
 
 def numpy_rk4_steps_per_second(num_envs: int, seconds: float) -> float:
@@ -70,52 +89,63 @@ def numpy_rk4_steps_per_second(num_envs: int, seconds: float) -> float:
     return n / (time.perf_counter() - start)
 
 
-def kernel_seconds_per_step(num_envs: int, seconds: float, scenario: str, reference: bool) -> float:
-    """Wall time of one kernel call (plus the wind update), ideal vehicle: today's kernel or the v0 reference."""
+def kernel_seconds_per_step(num_envs: int, seconds: float, scenario: str, repeats: int = 6) -> tuple[float, float]:
+    """Wall time of one simulator step (wind + kernel), ideal vehicle: (v0 reference, today's kernel).
+
+    The two alternate, window by window, and each keeps its best window, so machine noise hits both alike.
+    """
+    import reference_kernel_v0 as ref
     from quadhover_env.scenarios import SCENARIOS
     from quadhover_env.simulator import HoverSimulator
 
-    sim = HoverSimulator(num_envs, SCENARIOS[scenario])
-    sim.reset(np.arange(num_envs), [np.random.default_rng(i) for i in range(num_envs)])
+    def simulator():
+        sim = HoverSimulator(num_envs, SCENARIOS[scenario])
+        sim.reset(np.arange(num_envs), [np.random.default_rng(i) for i in range(num_envs)])
+        return sim
+
     action = np.full((num_envs, 4), -0.049)
-    if reference:
-        import reference_kernel_v0 as ref
+    old, new = simulator(), simulator()
+    prm = QuadParams().as_array()[:12].copy()
 
-        prm = QuadParams().as_array()[:12].copy()
+    def step_old():
+        old.wind[:] = old._wind_process.velocity(old.steps * old.dt)
+        ref.step(old.state, action, old.wind, old.target, prm, old.dt, 1, float(old.hover_action[0]), old.obs,
+                 old.reward, old.code, old.rotor_speeds)
+        old.steps += 1
 
-        def step():
-            sim.wind[:] = sim._wind_process.velocity(sim.steps * sim.dt)
-            ref.step(sim.state, action, sim.wind, sim.target, prm, sim.dt, 1, float(sim.hover_action[0]), sim.obs,
-                     sim.reward, sim.code, sim.rotor_speeds)
-    else:
-        def step():
-            sim.step(action)
-    step()
-    n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        for _ in range(20):
-            step()
-        n += 20
-    return (time.perf_counter() - start) / n
+    def step_new():
+        new.step(action)
+
+    best = {step_old: np.inf, step_new: np.inf}
+    for f in best:
+        f()  # compile
+    for _ in range(repeats):
+        for f in best:
+            n, start = 0, time.perf_counter()
+            while time.perf_counter() - start < seconds / (2 * repeats):
+                for _ in range(20):
+                    f()
+                n += 20
+            best[f] = min(best[f], (time.perf_counter() - start) / n)
+    return best[step_old], best[step_new]
 
 
 def vehicles_table(seconds: float) -> None:
     n = 4096
-    print(f"| N = {n} | scenario | env-steps/s | vs ideal |")
-    print("|---|---|---:|---:|")
+    print(f"| N = {n} | scenario | env-steps/s (best of 5) | vs ideal | episode ends per 1000 steps |")
+    print("|---|---|---:|---:|---:|")
     for scenario in ("gust", "turbulence"):
-        ideal = vector_steps_per_second(n, seconds, scenario)
-        print(f"| ideal vehicle | {scenario} | {ideal:,.0f} | 1.00 |")
+        ideal, ends = _vector_rate(n, seconds, scenario, 5)
+        print(f"| ideal vehicle | {scenario} | {ideal:,.0f} | 1.00 | {1000 * ends:.2f} |")
         for label, kw in (("realistic", dict(vehicle="realistic")),
                           ("realistic + randomize realistic", dict(vehicle="realistic", randomize="realistic"))):
-            v = vector_steps_per_second(n, seconds, scenario, **kw)
-            print(f"| {label} | {scenario} | {v:,.0f} | {v / ideal:.2f} |")
+            v, ends = _vector_rate(n, seconds, scenario, 5, **kw)
+            print(f"| {label} | {scenario} | {v:,.0f} | {v / ideal:.2f} | {1000 * ends:.2f} |")
     print()
     print("| N = 4096, ideal vehicle, simulator step (wind + kernel) | scenario | ms per step | today / v0 |")
     print("|---|---|---:|---:|")
     for scenario in ("gust", "turbulence"):
-        ref = kernel_seconds_per_step(n, seconds, scenario, reference=True)
-        now = kernel_seconds_per_step(n, seconds, scenario, reference=False)
+        ref, now = kernel_seconds_per_step(n, 2 * seconds, scenario)
         print(f"| v0 kernel (f68c01d) | {scenario} | {ref * 1e3:.3f} | |")
         print(f"| today's kernel | {scenario} | {now * 1e3:.3f} | {now / ref:.2f} |")
 

@@ -41,7 +41,7 @@ import numba
 import numpy as np
 
 from . import dynamics, reward, spaces
-from .counter_rng import fill_normals
+from .counter_rng import fill_ziggurat_normals
 from .params import P
 from .spaces import O
 from .state import S
@@ -62,11 +62,17 @@ _TILT_LIM, _IMPACT_LIM = spaces.TILT_LIMIT, spaces.IMPACT_SPEED_LIMIT
 
 
 @_jit
-def _derivative(x, wrench, wx, wy, wz, prm, speeds, out):
-    """The 12 state derivatives: rotors, linear drag and rigid body (the paper's vehicle)."""
-    thrust, tx, ty, tz = wrench
+def _derivative(x, thrust, tx, ty, tz, w1, w2, w3, w4, wx, wy, wz, prm, aero, out):
+    """The 12 state derivatives: rotors, linear drag and rigid body (the paper's vehicle), plus, if
+    ``aero``, the rotor drag force and the rotor drag / flapping moments at rotor speeds w1..w4."""
     sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(x[S.PHI], x[S.THETA], x[S.PSI])
     fx, fy, fz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, prm[P.DRAG_X], prm[P.DRAG_Y], prm[P.DRAG_Z])
+    if aero:
+        ax, ay, az, mx, my, mz = _rotor_aero_wrench(
+            sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R], wx, wy, wz,
+            w1, w2, w3, w4, prm[P.ARM], prm[P.HUB_HEIGHT], prm[P.ROTOR_DRAG], prm[P.ROTOR_DRAG_Z], prm[P.FLAP],
+        )
+        fx, fy, fz, tx, ty, tz = fx + ax, fy + ay, fz + az, tx + mx, ty + my, tz + mz
     d = _rigid_body_rates(
         sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
         thrust, tx, ty, tz, fx, fy, fz, prm[P.MASS], prm[P.GRAVITY], prm[P.IX], prm[P.IY], prm[P.IZ],
@@ -76,58 +82,41 @@ def _derivative(x, wrench, wx, wy, wz, prm, speeds, out):
 
 
 @_jit
-def _derivative_aero(x, wrench, wx, wy, wz, prm, speeds, out):
-    """:func:`_derivative` plus the rotor drag force and the rotor drag / flapping moments."""
-    thrust, tx, ty, tz = wrench
-    sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(x[S.PHI], x[S.THETA], x[S.PSI])
-    fx, fy, fz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, prm[P.DRAG_X], prm[P.DRAG_Y], prm[P.DRAG_Z])
-    ax, ay, az, mx, my, mz = _rotor_aero_wrench(
-        sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R], wx, wy, wz,
-        speeds[0], speeds[1], speeds[2], speeds[3],
-        prm[P.ARM], prm[P.HUB_HEIGHT], prm[P.ROTOR_DRAG], prm[P.ROTOR_DRAG_Z], prm[P.FLAP],
-    )
-    d = _rigid_body_rates(
-        sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
-        thrust, tx + mx, ty + my, tz + mz, fx + ax, fy + ay, fz + az,
-        prm[P.MASS], prm[P.GRAVITY], prm[P.IX], prm[P.IY], prm[P.IZ],
-    )
-    for j in range(12):
-        out[j] = d[j]
+def _rk4_vehicle(x, prm, c1, c2, c3, c4, m1, m2, m3, m4, lag, a_half, a_full, aero, wx, wy, wz, h, substeps,
+                 k1, k2, k3, k4, tmp):
+    """``substeps`` RK4 sub-steps of one vehicle from rotor speeds m1..m4 under commands c1..c4.
 
-
-@_jit
-def _wrench(speeds, prm):
-    return _rotor_wrench(speeds[0], speeds[1], speeds[2], speeds[3], prm[P.THRUST_COEF], prm[P.ARM], prm[P.TORQUE_COEF])
-
-
-@_jit
-def _rk4_vehicle(derivative, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h, substeps, k1, k2, k3, k4, tmp,
-                 sh, sf):
-    """``substeps`` RK4 sub-steps of one vehicle; ``derivative`` is one of the _derivative functions (a
-    compile-time choice, so the ideal vehicle's code has no aerodynamics in it). Returns the impact speed."""
+    Everything per vehicle is a scalar (rotor speeds, wrenches): small arrays here cost the ideal
+    vehicle ~1.8x (LLVM keeps scalars in registers, not array slots it must assume aliased), and a
+    runtime ``aero`` test costs less than two specialised copies of the loop (measured).
+    Returns (largest impact speed, rotor speeds at the end).
+    """
+    b, d, k = prm[P.THRUST_COEF], prm[P.ARM], prm[P.TORQUE_COEF]
     impact = 0.0
     for _ in range(substeps):
-        w0 = _wrench(s0, pr)
-        if lag:  # exact motor speeds at the stage times t, t + h/2, t + h
-            for j in range(4):
-                sh[j] = _motor_response(s0[j], cmd[j], a_half)
-                sf[j] = _motor_response(s0[j], cmd[j], a_full)
-            wh, wf = _wrench(sh, pr), _wrench(sf, pr)
+        t0, x0, y0, z0 = _rotor_wrench(m1, m2, m3, m4, b, d, k)
+        if lag:  # exact motor speeds at the stage times t + h/2 and t + h
+            h1, h2 = _motor_response(m1, c1, a_half), _motor_response(m2, c2, a_half)
+            h3, h4 = _motor_response(m3, c3, a_half), _motor_response(m4, c4, a_half)
+            f1, f2 = _motor_response(m1, c1, a_full), _motor_response(m2, c2, a_full)
+            f3, f4 = _motor_response(m3, c3, a_full), _motor_response(m4, c4, a_full)
+            th, xh, yh, zh = _rotor_wrench(h1, h2, h3, h4, b, d, k)
+            tf, xf, yf, zf = _rotor_wrench(f1, f2, f3, f4, b, d, k)
         else:
-            for j in range(4):
-                sh[j] = s0[j]
-                sf[j] = s0[j]
-            wh, wf = w0, w0
-        derivative(x, w0, wx, wy, wz, pr, s0, k1)
+            h1, h2, h3, h4 = m1, m2, m3, m4
+            f1, f2, f3, f4 = m1, m2, m3, m4
+            th, xh, yh, zh = t0, x0, y0, z0
+            tf, xf, yf, zf = t0, x0, y0, z0
+        _derivative(x, t0, x0, y0, z0, m1, m2, m3, m4, wx, wy, wz, prm, aero, k1)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k1[j]
-        derivative(tmp, wh, wx, wy, wz, pr, sh, k2)
+        _derivative(tmp, th, xh, yh, zh, h1, h2, h3, h4, wx, wy, wz, prm, aero, k2)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k2[j]
-        derivative(tmp, wh, wx, wy, wz, pr, sh, k3)
+        _derivative(tmp, th, xh, yh, zh, h1, h2, h3, h4, wx, wy, wz, prm, aero, k3)
         for j in range(12):
             tmp[j] = x[j] + h * k3[j]
-        derivative(tmp, wf, wx, wy, wz, pr, sf, k4)
+        _derivative(tmp, tf, xf, yf, zf, f1, f2, f3, f4, wx, wy, wz, prm, aero, k4)
         for j in range(12):
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -136,33 +125,31 @@ def _rk4_vehicle(derivative, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h,
             x[S.Z] = 0.0
             for j in range(S.VX, 12):
                 x[j] = 0.0
-        for j in range(4):
-            s0[j] = sf[j]
-    return impact
+        m1, m2, m3, m4 = f1, f2, f3, f4
+    return impact, m1, m2, m3, m4
 
 
 @_jit
 def _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, impact):
     h = dt / substeps
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
-    s0, sh, sf = np.empty(4), np.empty(4), np.empty(4)  # rotor speeds at a sub-step's start, middle, end
     for i in range(lo, hi):
-        x, pr, cmd = state[i], prm[i], command[i]
+        pr = prm[i]
         tau = pr[P.MOTOR_TAU]
         lag = tau > 0.0
         a_half = np.exp(-0.5 * h / tau) if lag else 0.0
         a_full = np.exp(-h / tau) if lag else 0.0
-        for j in range(4):
-            s0[j] = motor[i, j] if lag else cmd[j]
-        wx, wy, wz = wind[i, 0], wind[i, 1], wind[i, 2]
-        if pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0:
-            impact[i] = _rk4_vehicle(_derivative_aero, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h, substeps,
-                                     k1, k2, k3, k4, tmp, sh, sf)
+        c1, c2, c3, c4 = command[i, 0], command[i, 1], command[i, 2], command[i, 3]
+        if lag:
+            m1, m2, m3, m4 = motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]
         else:
-            impact[i] = _rk4_vehicle(_derivative, x, pr, cmd, s0, lag, a_half, a_full, wx, wy, wz, h, substeps,
-                                     k1, k2, k3, k4, tmp, sh, sf)
-        for j in range(4):
-            motor[i, j] = s0[j]
+            m1, m2, m3, m4 = c1, c2, c3, c4
+        aero = pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0
+        impact[i], m1, m2, m3, m4 = _rk4_vehicle(
+            state[i], pr, c1, c2, c3, c4, m1, m2, m3, m4, lag, a_half, a_full, aero,
+            wind[i, 0], wind[i, 1], wind[i, 2], h, substeps, k1, k2, k3, k4, tmp,
+        )
+        motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -199,7 +186,7 @@ def _command_range(lo, hi, action, prm, hover_action, steps, delay, line, comman
 @_jit
 def _measure_row(i, obs, sensor, bias, key, counter, noise):
     """The sensor model on row i of ``obs``: + bias + noise std x counter normal (key, counter), re-clipped."""
-    fill_normals(key, counter, noise)
+    fill_ziggurat_normals(key, counter, noise)
     for j in range(12):
         v = obs[i, j] + bias[i, j] + sensor[i, j // 3] * noise[j]  # O groups of 3: position, angle, velocity, rate
         if j == O.PSI:

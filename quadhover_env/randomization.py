@@ -7,15 +7,17 @@
 A :class:`Range` is uniform on [low, high], either *absolute* (the value itself) or *relative* to the
 base vehicle's value (value = base * (1 + u), u ~ U[low, high]). ``delay_steps`` is drawn as an
 integer, uniform on {low, ..., high}. ``inertia`` scales Ix, Iy and Iz by one factor; ``noise``
-scales every standard deviation of the sensor model (its base value is 1). Fields are drawn in the
-order of :data:`FIELDS`, one draw each, so a seed gives the same vehicle whatever else is randomised.
+scales every standard deviation of the sensor model (its base value is 1). A vehicle is drawn from
+one call ``rng.random(len(ranges))``: one uniform per randomised field, in the order of
+:data:`FIELDS`. The draws are applied to vehicle descriptions (arrays in
+:data:`~quadhover_env.vehicle.DESCRIPTION_KEYS` order) for many vehicles at once (:meth:`Randomization.draw`),
+so a batch resets thousands of vehicles without building a dataclass for each.
 
 The frozen presets are in :data:`RANDOMIZATIONS`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import numbers
 from collections.abc import Mapping
@@ -23,10 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle import Vehicle
+from .vehicle import DESCRIPTION_KEYS, Vehicle
 
 __all__ = ["Range", "Randomization", "RANDOMIZATIONS", "FIELDS", "get_randomization"]
 
+_COLUMN = {k: j for j, k in enumerate(DESCRIPTION_KEYS)}
+_INERTIA_COLUMNS = [_COLUMN[k] for k in ("Ix", "Iy", "Iz")]
+_NOISE_COLUMNS = [j for k, j in _COLUMN.items() if k.startswith("noise_")]
 _PARAM_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau")
 _AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height")
 FIELDS = (*_PARAM_FIELDS, "inertia", *_AERO_FIELDS, "delay_steps", "noise")
@@ -141,26 +146,16 @@ class Randomization:
             return rng.bounds(float(getattr(base.aero, key)))
         return rng.bounds(float(base.delay_steps))
 
-    def _build(self, base: Vehicle, values: dict[str, float]) -> Vehicle:
-        params = {k: v for k, v in values.items() if k in _PARAM_FIELDS}
-        if "inertia" in values:
-            s = values["inertia"]
-            for axis in ("Ix", "Iy", "Iz"):
-                params[axis] = params.get(axis, getattr(base.params, axis)) * s
-        aero = {k: v for k, v in values.items() if k in _AERO_FIELDS}
-        try:
-            p = dataclasses.replace(base.params, **params) if params else base.params
-        except ValueError as e:
-            raise ValueError(f"randomize: a sampled vehicle is invalid ({e}); narrow the ranges") from None
-        return Vehicle(
-            params=p,
-            delay_steps=int(values.get("delay_steps", base.delay_steps)),
-            sensor=base.sensor.scaled(values["noise"]) if "noise" in values else base.sensor,
-            aero=dataclasses.replace(base.aero, **aero) if aero else base.aero,
-        )
-
     def check(self, base: Vehicle) -> None:
         """ValueError if a vehicle in the support cannot be built or cannot hover within its motor limit."""
+        row = np.array([list(base.describe().values())])
+        for end in (0.0, np.nextafter(1.0, 0.0)):  # every field at its low end, then at its high end
+            try:
+                Vehicle.from_description(self.draw(row, np.full((1, len(self.ranges)), end))[0])
+            except ValueError as e:
+                if "cannot hover" in str(e):
+                    break  # reported below with the corner that matters
+                raise ValueError(f"randomize: a vehicle in the support is invalid ({e}); narrow the ranges") from None
         corner: dict[str, float] = {}
         for key, rng in self.ranges:
             lo, hi = self._bounds(key, rng, base)
@@ -179,16 +174,39 @@ class Randomization:
                 raise ValueError(f"randomize: the vehicle with m={m:.4g} kg and b={b:.4g} cannot hover within its "
                                  f"motor limit (needs {hover:.1f} rad/s, omega_max {limit:.1f}); narrow the m or b range")
 
-    def sample(self, base: Vehicle, rng: np.random.Generator) -> tuple[Vehicle, dict[str, float]]:
-        """One vehicle drawn from ``rng`` (one draw per field, in :data:`FIELDS` order) and the drawn values."""
-        values: dict[str, float] = {}
-        for key, r in self.ranges:
-            lo, hi = self._bounds(key, r, base)
+    def draw(self, base: np.ndarray, u: np.ndarray, floating_limit: np.ndarray | None = None) -> np.ndarray:
+        """Vehicle descriptions (R, F) drawn around the base descriptions ``base`` (R, F).
+
+        ``u`` (R, len(ranges)): uniforms in [0, 1), column c for field ``ranges[c]``: value =
+        low + (high - low) u (relative bounds from each row's base value); ``delay_steps`` =
+        low + floor(u (high - low + 1)). ``floating_limit`` (R,) bool: rows whose motor limit is the
+        hover speed + 1000 rad/s (``omega_max=None``), recomputed from the drawn m and b.
+        """
+        out = np.array(base, dtype=np.float64, copy=True)
+        for c, (key, r) in enumerate(self.ranges):
+            uc = u[:, c]
             if key == "delay_steps":
-                values[key] = float(rng.integers(math.ceil(lo), math.floor(hi) + 1))
+                lo, hi = math.ceil(r.low), math.floor(r.high)
+                out[:, _COLUMN[key]] = lo + np.minimum(np.floor(uc * (hi - lo + 1)), hi - lo)
+            elif key in ("inertia", "noise"):
+                lo, hi = r.bounds(1.0)
+                cols = _INERTIA_COLUMNS if key == "inertia" else _NOISE_COLUMNS
+                out[:, cols] *= (lo + (hi - lo) * uc)[:, None]
             else:
-                values[key] = float(rng.uniform(lo, hi))
-        return self._build(base, values), values
+                j = _COLUMN[key]
+                lo, hi = (base[:, j] * (1.0 + r.low), base[:, j] * (1.0 + r.high)) if r.relative else (r.low, r.high)
+                out[:, j] = lo + (hi - lo) * uc
+        if floating_limit is not None and np.any(floating_limit):
+            rows = np.flatnonzero(floating_limit)
+            m, g, b = out[rows, _COLUMN["m"]], out[rows, _COLUMN["g"]], out[rows, _COLUMN["b"]]
+            out[rows, _COLUMN["omega_max"]] = np.sqrt(m * g / (4.0 * b)) + 1000.0
+        return out
+
+    def sample(self, base: Vehicle, rng: np.random.Generator) -> Vehicle:
+        """One vehicle drawn from ``rng`` (one ``rng.random(len(ranges))`` call; see :meth:`draw`)."""
+        u = rng.random(len(self.ranges))[None]
+        row = self.draw(np.array([list(base.describe().values())]), u, np.array([base.params.omega_max is None]))
+        return Vehicle.from_description(row[0])
 
 
 RANDOMIZATIONS: dict[str, Randomization] = {

@@ -42,7 +42,7 @@ def rollout(
     alive = np.ones(n, dtype=bool)
 
     obs, _ = env.reset(seed=seeds)
-    hover = np.array([v.params.hover_omega for v in sim.vehicles])  # this episode's vehicles (before any autoreset)
+    hover = sim.hover_omega.copy()  # this episode's vehicles (before any autoreset)
     states[:, 0] = sim.state
     policy_state, episode_start = None, np.ones(n, dtype=bool)
     for k in range(horizon):

@@ -17,12 +17,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import kernel
-from .params import N_PARAMS, QuadParams
+from .params import N_PARAMS, P, QuadParams
 from .randomization import Randomization, get_randomization
 from .scenarios import DT, Scenario
 from .spaces import N_ACTION, N_OBS, omega_to_action
 from .state import N_STATE
-from .vehicle import N_SENSOR, Vehicle
+from .vehicle import DESCRIPTION_KEYS, N_SENSOR, Vehicle, pack_descriptions
 
 SUBSTEPS = 1
 """RK4 sub-steps per 10 ms control step. One suffices: against solve_ivp (DOP853, rtol 1e-10) the
@@ -75,22 +75,24 @@ class HoverSimulator:
         self.dt = DT
         max_delay = max(max(b.delay_steps for b in bases), (self.randomize.max_delay or 0) if self.randomize else 0)
 
-        self.vehicles: list[Vehicle] = list(bases)
-        """The vehicle each copy flies this episode."""
-        self.vehicle_values: list[dict[str, float]] = [{} for _ in range(n)]
-        """The randomised values each copy drew at its last reset (empty without ``randomize``)."""
-        self.description_keys: tuple[str, ...] = tuple(self.vehicle.describe())
+        self.description_keys: tuple[str, ...] = DESCRIPTION_KEYS
         """Names of the columns of :attr:`description`."""
-        unique = {v: (list(v.describe().values()), v.as_array(), self._hover_action(v), v.sensor.as_array()[0])
-                  for v in dict.fromkeys(bases)}
-        self.description = np.array([unique[v][0] for v in bases])
-        """(N, F): every number of each copy's vehicle this episode (``Vehicle.describe``), for ``info``."""
-        self.prm = np.array([unique[v][1] for v in bases])
-        self.hover_action = np.array([unique[v][2] for v in bases])
-        self.delay = np.array([v.delay_steps for v in bases], dtype=np.int64)
+        unique = {v: list(v.describe().values()) for v in dict.fromkeys(bases)}
+        self._base_description = np.array([unique[v] for v in bases])
+        self._floating_limit = np.array([v.params.omega_max is None for v in bases])
+        self.description = self._base_description.copy()
+        """(N, F): every number of each copy's vehicle this episode (``Vehicle.describe``), for ``info``.
+        The kernel's arrays below are packed from it (:func:`~quadhover_env.vehicle.pack_descriptions`)."""
+        self.prm = np.empty((n, N_PARAMS))
+        self.hover_action = np.empty(n)
+        self.hover_omega = np.empty(n)
+        """(N,) each copy's hover rotor speed this episode, rad/s."""
+        self.delay = np.empty(n, dtype=np.int64)
+        self.sensing = np.empty(n, dtype=bool)
+        self.sensor = np.empty((n, N_SENSOR))
+        self._bias_std = np.empty((n, N_SENSOR))
+        self._pack(np.arange(n))
         self.line = np.zeros((n, max_delay + 1, N_ACTION))
-        self.sensing = np.array([v.sensor.active for v in bases])
-        self.sensor = np.array([unique[v][3] for v in bases])
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
@@ -110,9 +112,19 @@ class HoverSimulator:
         self._wind_process = scenario.wind.process(n, DT)
         assert self.prm.shape == (n, N_PARAMS) and self.sensor.shape == (n, N_SENSOR)
 
-    @staticmethod
-    def _hover_action(vehicle: Vehicle) -> float:
-        return float(omega_to_action(vehicle.params.hover_omega, vehicle.params.max_omega))
+    def _pack(self, index: np.ndarray) -> None:
+        """Refill the kernel's per-vehicle arrays of rows ``index`` from their descriptions."""
+        prm, delay, noise, bias = pack_descriptions(self.description[index])
+        self.prm[index], self.delay[index], self.sensor[index], self._bias_std[index] = prm, delay, noise, bias
+        self.sensing[index] = (noise > 0).any(axis=1) | (bias > 0).any(axis=1)
+        hover = np.sqrt(prm[:, P.MASS] * prm[:, P.GRAVITY] / (4.0 * prm[:, P.THRUST_COEF]))
+        self.hover_omega[index] = hover
+        self.hover_action[index] = omega_to_action(hover, prm[:, P.OMEGA_MAX])
+
+    @property
+    def vehicles(self) -> list[Vehicle]:
+        """The vehicle each copy flies this episode (built from :attr:`description`)."""
+        return [Vehicle.from_description(row) for row in self.description]
 
     @property
     def time(self) -> np.ndarray:
@@ -138,11 +150,20 @@ class HoverSimulator:
         kernel.observe(self.state, self.target, out)
         return out
 
-    def vehicle_info(self, i: int | None = None):
-        """``info["vehicle"]``: {name: float} for copy ``i``, or {name: (N,) array} for all copies."""
-        if i is None:
-            return {k: self.description[:, j].copy() for j, k in enumerate(self.description_keys)}
-        return {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+    def vehicle_info(self, i: int | None = None, rows=None):
+        """``info["vehicle"]``: {name: float} for copy ``i``, or {name: (N,) array} for all copies.
+
+        With ``rows`` (indices), only those copies' entries are filled (the rest are 0): what an
+        autoreset step reports, under its ``_vehicle`` mask, at a cost that grows with the resets only.
+        """
+        if i is not None:
+            return {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+        if rows is None:
+            columns = self.description.T.copy()
+        else:
+            columns = np.zeros((len(self.description_keys), self.num_envs))
+            columns[:, rows] = self.description[rows].T
+        return dict(zip(self.description_keys, columns))
 
     def reset(self, index: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Start new episodes for the vehicles in ``index``; vehicle index[j] draws only from rngs[j]."""
@@ -150,34 +171,24 @@ class HoverSimulator:
         for j, i in enumerate(index):
             self.state[i] = self.scenario.sample_initial_state(rngs[j])
         self._wind_process.reset(index, rngs)
-        for j, i in enumerate(index):
-            self._reset_vehicle(int(i), rngs[j])
+        if self.randomize is not None:
+            u = np.array([rng.random(len(self.randomize.ranges)) for rng in rngs]).reshape(len(index), -1)
+            self.description[index] = self.randomize.draw(self._base_description[index], u, self._floating_limit[index])
+            self._pack(index)
+        for j in np.flatnonzero(self.sensing[index]):
+            i, rng = index[j], rngs[j]
+            self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)
+            self.bias[i] = np.repeat(self._bias_std[i], 3) * rng.standard_normal(N_OBS)
+        # motors at rest on the ground; at hover speed for a start in the air (it was hovering)
+        speed = self.hover_omega[index] if self.scenario.airborne else np.zeros(len(index))
+        self.rotor_speeds[index] = speed[:, None]
+        self.command[index] = speed[:, None]
+        self.line[index] = speed[:, None, None]
+        self.history[index] = omega_to_action(speed, self.prm[index, P.OMEGA_MAX])[:, None, None]
         self.steps[index] = 0
         self.wind[index] = 0.0
         kernel.observe_measured(index, self.state, self.target, self.obs, self.sensing, self.sensor, self.bias,
                                 self.keys)
-
-    def _reset_vehicle(self, i: int, rng: np.random.Generator) -> None:
-        vehicle = self.base_vehicles[i]
-        if self.randomize is not None:
-            vehicle, self.vehicle_values[i] = self.randomize.sample(vehicle, rng)
-            self.vehicles[i] = vehicle
-            self.prm[i] = vehicle.as_array()
-            self.hover_action[i] = self._hover_action(vehicle)
-            self.delay[i] = vehicle.delay_steps
-            self.sensing[i] = vehicle.sensor.active
-            self.sensor[i] = vehicle.sensor.as_array()[0]
-            self.description[i] = list(vehicle.describe().values())
-        if self.sensing[i]:
-            self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)
-            bias_std = np.repeat(vehicle.sensor.as_array()[1], 3)
-            self.bias[i] = bias_std * rng.standard_normal(N_OBS)
-        # motors at rest on the ground; at hover speed for a start in the air (it was hovering)
-        speed = vehicle.params.hover_omega if self.scenario.airborne else 0.0
-        self.rotor_speeds[i] = speed
-        self.command[i] = speed
-        self.line[i] = speed
-        self.history[i] = omega_to_action(speed, vehicle.params.max_omega)
 
     def step(self, action: np.ndarray) -> None:
         """Advance every vehicle by one control step; results land in ``obs``, ``reward``, ``code``."""

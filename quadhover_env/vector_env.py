@@ -150,7 +150,7 @@ class QuadHoverVectorEnv(VectorEnv):
                 info["termination"][pending] = ""
         info["time"] = sim.time
         if len(pending):
-            info["vehicle"], info["_vehicle"] = sim.vehicle_info(), self._done.copy()
+            info["vehicle"], info["_vehicle"] = sim.vehicle_info(rows=pending), self._done.copy()
         obs = sim.observation()
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
             ended = np.flatnonzero(done)
@@ -160,7 +160,7 @@ class QuadHoverVectorEnv(VectorEnv):
             info["_final_info"] = done.copy()
             sim.reset(ended, [self._rngs[i] for i in ended])
             obs[ended] = sim.observation(ended)
-            info["vehicle"], info["_vehicle"] = sim.vehicle_info(), done.copy()
+            info["vehicle"], info["_vehicle"] = sim.vehicle_info(rows=ended), done.copy()
             # the top-level info of a reset copy describes its new episode, as its obs does
             info["time"] = sim.time
             info["altitude"] = -sim.state[:, 2]

@@ -28,7 +28,8 @@ import numpy as np
 
 from .params import N_PARAMS, P, QuadParams
 
-__all__ = ["SensorNoise", "RotorAero", "Vehicle", "VEHICLES", "get_vehicle", "N_SENSOR", "SN"]
+__all__ = ["SensorNoise", "RotorAero", "Vehicle", "VEHICLES", "get_vehicle", "N_SENSOR", "SN", "DESCRIPTION_KEYS",
+           "pack_descriptions"]
 
 
 def _check_nonneg(owner: str, obj) -> None:
@@ -162,6 +163,44 @@ class Vehicle:
         out.update({f"noise_{f.name}": float(getattr(self.sensor, f.name)) for f in dataclasses.fields(self.sensor)})
         out.update({f.name: float(getattr(self.aero, f.name)) for f in dataclasses.fields(self.aero)})
         return out
+
+    @classmethod
+    def from_description(cls, row) -> Vehicle:
+        """The vehicle of a :meth:`describe` row (a dict, or an array in :data:`DESCRIPTION_KEYS` order).
+
+        The motor limit comes back as the fixed number it resolved to (``omega_max`` is never None).
+        """
+        if not isinstance(row, dict):
+            row = dict(zip(DESCRIPTION_KEYS, (float(v) for v in row), strict=True))
+        params = QuadParams(**{f.name: row[f.name] for f in dataclasses.fields(QuadParams)})
+        return cls(
+            params=params,
+            delay_steps=int(row["delay_steps"]),
+            sensor=SensorNoise(**{f.name: row[f"noise_{f.name}"] for f in dataclasses.fields(SensorNoise)}),
+            aero=RotorAero(**{f.name: row[f.name] for f in dataclasses.fields(RotorAero)}),
+        )
+
+
+DESCRIPTION_KEYS: tuple[str, ...] = tuple(Vehicle().describe())
+"""The columns of a vehicle description (:meth:`Vehicle.describe`, ``info["vehicle"]``), in order."""
+
+_COLUMN = {k: j for j, k in enumerate(DESCRIPTION_KEYS)}
+_PRM_SOURCE = {  # kernel slot -> description key
+    P.MASS: "m", P.GRAVITY: "g", P.ARM: "d", P.THRUST_COEF: "b", P.TORQUE_COEF: "k", P.IX: "Ix", P.IY: "Iy",
+    P.IZ: "Iz", P.DRAG_X: "drag_xy", P.DRAG_Y: "drag_xy", P.DRAG_Z: "drag_z", P.OMEGA_MAX: "omega_max",
+    P.MOTOR_TAU: "motor_tau", P.ROTOR_DRAG: "k_d", P.ROTOR_DRAG_Z: "k_z", P.FLAP: "k_flap", P.HUB_HEIGHT: "hub_height",
+}
+_PRM_COLUMNS = np.array([_COLUMN[_PRM_SOURCE[slot]] for slot in P])
+_NOISE_COLUMNS = np.array([_COLUMN[f"noise_{f.name}"] for f in dataclasses.fields(SensorNoise)])
+
+
+def pack_descriptions(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Description rows (R, F) -> the kernel's arrays: ``prm`` (R, N_PARAMS), ``delay`` (R,) int,
+    noise stds (R, N_SENSOR) and bias stds (R, N_SENSOR) -- :meth:`Vehicle.as_array` and
+    :meth:`SensorNoise.as_array` for many vehicles at once, without building them."""
+    rows = np.atleast_2d(rows)
+    noise = rows[:, _NOISE_COLUMNS]
+    return rows[:, _PRM_COLUMNS], rows[:, _COLUMN["delay_steps"]].astype(np.int64), noise[:, :N_SENSOR], noise[:, N_SENSOR:]
 
 
 # ---- presets -----------------------------------------------------------------------------------
