@@ -1,19 +1,26 @@
 """PID hover baseline: altitude PID with gravity feed-forward, position and attitude PD, through the same mixer.
 
-Altitude. With the thrust feed-forward ``T = m (g + a_cmd) / (cos phi cos theta)`` the vertical
-dynamics become h'' = a_cmd, and
+Altitude: a two-degree-of-freedom PID. With the thrust feed-forward
+``T = m (g + a_cmd) / (cos phi cos theta)`` the vertical dynamics become h'' = a_cmd. The set point
+is not stepped: the controller tracks a reference r(t) that starts at the initial altitude and
+reaches the target along a critically damped second-order curve of bandwidth w (it never
+overshoots), held as an offset d = h_target - r with d(0) = e(0), d'' = -w^2 d - 2 w d'. With the
+tracking error e_r = e - d (e = h_target - h),
 
-    a_cmd = Kp e + Ki integral(e) - Kd h_dot,     e = h_target - h  (derivative on the measurement)
+    a_cmd = Kp e_r + Ki integral(e_r) + Kd e_r' + r''      (r'' = -d'': reference feed-forward)
 
 Tuning method: pole placement plus a one-parameter search. The PD part places a critically damped
-double pole at -w (Kp = w^2, Kd = 2 w: no overshoot from the PD loop itself). Putting the third
-pole of a full PID at -w too (Kp = 3 w^2, Ki = w^3) was tried first: its zero at -w/3 gives a
-24 % overshoot at every w. So the integral, only there to remove the residual offset of drag or a
-mass error, is slow (Ki = ``INTEGRAL_RATIO`` w^3) and runs only within ``INTEGRATION_BAND`` of the
-set point (conditional integration, the standard anti-windup), clamped to +-``INTEGRATOR_LIMIT``.
-That leaves one number, the bandwidth w, chosen by :func:`tune` as the fastest w on a grid up to
-half the attitude bandwidth (the usual time-scale separation of a cascade) whose ``hover`` episode
-overshoots at most 1 % (``python -m baselines.pid`` reruns the search and prints the grid).
+double pole at -w (Kp = w^2, Kd = 2 w). The integral removes the steady offset of a mass or thrust
+error (Ki = ``INTEGRAL_RATIO`` w^3: a slow third pole near -0.1 w); it runs all the time, because
+the shaped reference keeps e_r near zero during a take-off, so there is nothing to wind up. (A
+stepped set point with a full PID put a zero at -w/3 and overshot 24 %; the earlier cure, integrating
+only within 2 cm of the set point, never engaged under a mass error: 12 cm offset at +20 % mass.)
+Anti-windup by clamping: the integral stops while the thrust command is saturated (at 0 or at
+the motors' limit) in the direction it would push, and its term is held within
++-``INTEGRAL_ACCEL_LIMIT``. That leaves one number, the bandwidth w, chosen by :func:`tune` as the
+fastest w on a grid up to half the attitude bandwidth (the usual time-scale separation of a
+cascade) whose ``hover`` episode overshoots at most 1 % (``python -m baselines.pid`` reruns the
+search and prints the grid).
 
 Position. A critically damped PD (bandwidth ``POSITION_BANDWIDTH``) asks for the horizontal
 acceleration a = -w_p^2 e - 2 w_p v, which the small-angle thrust tilt delivers with
@@ -47,12 +54,10 @@ POSITION_BANDWIDTH = 1.0
 """Horizontal position PD natural frequency, rad/s (critically damped)."""
 MAX_TILT_COMMAND = 0.3
 """Largest roll or pitch the position loop asks for, rad."""
-INTEGRATOR_LIMIT = 2.0
-"""Clamp on the altitude-error integral, m.s."""
+INTEGRAL_ACCEL_LIMIT = 9.81
+"""Clamp on the integral's term Ki * integral, m/s^2 (it can cancel up to a doubled mass)."""
 INTEGRAL_RATIO = 0.1
 """Ki = INTEGRAL_RATIO * w^3."""
-INTEGRATION_BAND = 0.02
-"""The integral runs only while abs(altitude error) is below this, m."""
 TUNED_BANDWIDTH = 4.0
 """Altitude bandwidth w chosen by :func:`tune` for the default parameters, rad/s."""
 
@@ -60,8 +65,9 @@ TUNED_BANDWIDTH = 4.0
 class PIDHoverPolicy:
     """Altitude PID + attitude PD with the SB3 ``predict`` interface.
 
-    The altitude integrator is the recurrent state: ``predict`` returns it and takes it back
-    (``state``); ``episode_start`` zeroes it, as SB3's ``evaluate_policy`` expects.
+    The recurrent state (N, 3) is (altitude integral, reference offset d, its rate d'): ``predict``
+    returns it and takes it back (``state``); ``episode_start`` (or ``state=None``) starts a new
+    reference at the current altitude, as SB3's ``evaluate_policy`` expects.
     """
 
     def __init__(self, params: QuadParams = QuadParams(), bandwidth: float = TUNED_BANDWIDTH):
@@ -73,6 +79,8 @@ class PIDHoverPolicy:
         self.bandwidth = float(bandwidth)
         w = self.bandwidth
         self.kp, self.ki, self.kd = w**2, INTEGRAL_RATIO * w**3, 2 * w
+        self.env_kwargs: dict = {}
+        """``gym.make`` keywords it must be flown with (none: it reads the plain 12-number observation)."""
 
     def __repr__(self) -> str:
         return f"PIDHoverPolicy(bandwidth={self.bandwidth})"
@@ -82,17 +90,33 @@ class PIDHoverPolicy:
         obs = check_observation(observation)
         batch = obs.reshape(-1, obs.shape[-1])
         n = batch.shape[0]
-        integral = np.zeros(n) if state is None else np.array(state, dtype=np.float64).reshape(n)
-        if episode_start is not None:
-            integral = np.where(np.asarray(episode_start, dtype=bool).reshape(n), 0.0, integral)
         prm = self.params
         error = batch[:, O.EZ]  # = h_target - h (NED z error)
         climb = -batch[:, O.VZ]
-        near = np.abs(error) < INTEGRATION_BAND
-        integral = np.where(near, np.clip(integral + error * DT, -INTEGRATOR_LIMIT, INTEGRATOR_LIMIT), integral)
-        a_cmd = self.kp * error + self.ki * integral - self.kd * climb
+        if state is None:
+            integral, d, d_rate = np.zeros(n), error.astype(np.float64), np.zeros(n)
+        else:
+            memory = np.array(state, dtype=np.float64).reshape(n, 3)
+            integral, d, d_rate = memory[:, 0], memory[:, 1], memory[:, 2]
+            if episode_start is not None:
+                start = np.asarray(episode_start, dtype=bool).reshape(n)
+                integral = np.where(start, 0.0, integral)
+                d = np.where(start, error, d)
+                d_rate = np.where(start, 0.0, d_rate)
+        w = self.bandwidth
+        d_acc = -w * w * d - 2.0 * w * d_rate  # the reference offset, semi-implicit Euler (w DT << 1)
+        d_rate = d_rate + d_acc * DT
+        d = d + d_rate * DT
+        track = error - d
+        track_rate = -climb - d_rate
+        a_cmd = self.kp * track + self.ki * integral + self.kd * track_rate - d_acc
         tilt = np.clip(np.cos(batch[:, O.PHI]) * np.cos(batch[:, O.THETA]), 0.5, 1.0)
-        thrust = np.maximum(prm.m * (prm.g + a_cmd) / tilt, 0.0)
+        demand = prm.m * (prm.g + a_cmd) / tilt
+        limit = 4.0 * prm.b * prm.max_omega**2
+        saturated = ((demand >= limit) & (track > 0)) | ((demand <= 0.0) & (track < 0))
+        bound = INTEGRAL_ACCEL_LIMIT / self.ki
+        integral = np.where(saturated, integral, np.clip(integral + track * DT, -bound, bound))
+        thrust = np.clip(demand, 0.0, limit)
         collective = np.sqrt(thrust / (4 * prm.b)) - prm.hover_omega
         wp = POSITION_BANDWIDTH
         ax = -wp**2 * batch[:, O.EX] - 2 * wp * batch[:, O.VX]
@@ -109,7 +133,7 @@ class PIDHoverPolicy:
             collective, tau_x / (4 * prm.d * prm.b * w_h), tau_y / (4 * prm.d * prm.b * w_h),
             tau_z / (8 * prm.k * w_h), prm,
         ).astype(np.float32)
-        return action.reshape(obs.shape[:-1] + (4,)), integral
+        return action.reshape(obs.shape[:-1] + (4,)), np.stack([integral, d, d_rate], axis=1)
 
 
 def tune(bandwidths=np.round(np.arange(1.0, ATTITUDE_BANDWIDTH / 2 + 1e-9, 0.25), 2), params: QuadParams = QuadParams(), max_overshoot=1.0):

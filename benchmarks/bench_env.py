@@ -5,9 +5,10 @@
     python benchmarks/bench_env.py --vehicles # N = 4096: ideal vs realistic vehicles, and the pre-realism kernel
 
 ``--vehicles`` times, at N = 4096 on gust and turbulence, the vector env with the ideal vehicle, the
-``realistic`` one and ``realistic`` + domain randomisation (every realism stage on), and the
-kernel alone against ``benchmarks/reference_kernel_v0.py`` (the ideal-only kernel of commit f68c01d)
-in the same process, so "the ideal preset is no slower than before" is a ratio.
+``realistic`` one and ``realistic`` + domain randomisation (every realism stage on), on numba's
+threads (the default at this N) and serial (``num_threads=1``), and the serial simulator step against
+``benchmarks/reference_kernel_v0.py`` (the serial, ideal-only kernel of commit f68c01d) in the same
+process, so "the ideal preset is no slower than before" is a ratio.
 
 Prints a Markdown table. The single-env figure that matters is the ratio to CartPole-v1 (both
 through ``gym.make``, random actions sampled the same way), because this machine's speed varies.
@@ -99,7 +100,7 @@ def kernel_seconds_per_step(num_envs: int, seconds: float, scenario: str, repeat
     from quadhover_env.simulator import HoverSimulator
 
     def simulator():
-        sim = HoverSimulator(num_envs, SCENARIOS[scenario])
+        sim = HoverSimulator(num_envs, SCENARIOS[scenario], num_threads=1)  # the v0 kernel was serial
         sim.reset(np.arange(num_envs), [np.random.default_rng(i) for i in range(num_envs)])
         return sim
 
@@ -137,12 +138,15 @@ def vehicles_table(seconds: float) -> None:
     for scenario in ("gust", "turbulence"):
         ideal, ends = _vector_rate(n, seconds, scenario, 5)
         print(f"| ideal vehicle | {scenario} | {ideal:,.0f} | 1.00 | {1000 * ends:.2f} |")
-        for label, kw in (("realistic", dict(vehicle="realistic")),
-                          ("realistic + randomize realistic", dict(vehicle="realistic", randomize="realistic"))):
+        for label, kw in (("ideal vehicle, serial (num_threads=1)", dict(num_threads=1)),
+                          ("realistic", dict(vehicle="realistic")),
+                          ("realistic + randomize realistic", dict(vehicle="realistic", randomize="realistic")),
+                          ("realistic + randomize realistic, serial (num_threads=1)",
+                           dict(vehicle="realistic", randomize="realistic", num_threads=1))):
             v, ends = _vector_rate(n, seconds, scenario, 5, **kw)
             print(f"| {label} | {scenario} | {v:,.0f} | {v / ideal:.2f} | {1000 * ends:.2f} |")
     print()
-    print("| N = 4096, ideal vehicle, simulator step (wind + kernel) | scenario | ms per step | today / v0 |")
+    print("| N = 4096, ideal vehicle, serial simulator step (wind + kernel) | scenario | ms per step | today / v0 |")
     print("|---|---|---:|---:|")
     for scenario in ("gust", "turbulence"):
         ref, now = kernel_seconds_per_step(n, 2 * seconds, scenario)

@@ -21,9 +21,14 @@ bit-identical results.
 
 Why numba: a numpy version of the same step costs ~60 array operations per RK4 stage, which is
 ~0.3 ms at N = 1 (slower than the CartPole floor) and ~1.5 ms at N = 4096 (below 3 M steps/s);
-``benchmarks/bench_env.py --numpy`` measures it. The loop is serial on purpose: a numba
-``parallel=True`` version was 2x faster on an idle 2-core machine but 10x slower while another
-process (PPO's torch update, a second job) held a core, which is how the env is used.
+``benchmarks/bench_env.py --numpy`` measures it.
+
+Threads: :func:`step` is serial. :func:`step_parallel` splits the vehicles into ``chunks``
+contiguous blocks run on numba's threads (each vehicle's arithmetic is unchanged, so the results
+are bit-identical). The simulator uses it from ``PARALLEL_MIN_ENVS`` vehicles on (a parallel region
+costs ~10 us to start, more than a small batch's step); ``num_threads=1`` keeps every batch serial.
+Measured at N = 4096, realistic vehicle, turbulence: 1.4-2x faster on an idle 2-core machine and
+about as fast as serial while another process keeps a core busy (numba 0.68's workqueue).
 
 Ground (z = 0, NED): after each sub-step a vehicle below the ground is put back on it with its
 linear and angular velocity zeroed (it rests; it cannot sink). The downward speed it had on
@@ -130,26 +135,25 @@ def _rk4_vehicle(x, prm, c1, c2, c3, c4, m1, m2, m3, m4, lag, a_half, a_full, ae
 
 
 @_jit
-def _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, impact):
-    h = dt / substeps
-    k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
-    for i in range(lo, hi):
-        pr = prm[i]
-        tau = pr[P.MOTOR_TAU]
-        lag = tau > 0.0
-        a_half = np.exp(-0.5 * h / tau) if lag else 0.0
-        a_full = np.exp(-h / tau) if lag else 0.0
-        c1, c2, c3, c4 = command[i, 0], command[i, 1], command[i, 2], command[i, 3]
-        if lag:
-            m1, m2, m3, m4 = motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]
-        else:
-            m1, m2, m3, m4 = c1, c2, c3, c4
-        aero = pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0
-        impact[i], m1, m2, m3, m4 = _rk4_vehicle(
-            state[i], pr, c1, c2, c3, c4, m1, m2, m3, m4, lag, a_half, a_full, aero,
-            wind[i, 0], wind[i, 1], wind[i, 2], h, substeps, k1, k2, k3, k4, tmp,
-        )
-        motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
+def _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp):
+    """Vehicle i over one control step (rotor speeds ``motor[i]`` updated); returns its impact speed."""
+    pr = prm[i]
+    tau = pr[P.MOTOR_TAU]
+    lag = tau > 0.0
+    a_half = np.exp(-0.5 * h / tau) if lag else 0.0
+    a_full = np.exp(-h / tau) if lag else 0.0
+    c1, c2, c3, c4 = command[i, 0], command[i, 1], command[i, 2], command[i, 3]
+    if lag:
+        m1, m2, m3, m4 = motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]
+    else:
+        m1, m2, m3, m4 = c1, c2, c3, c4
+    aero = pr[P.ROTOR_DRAG] != 0.0 or pr[P.ROTOR_DRAG_Z] != 0.0 or pr[P.FLAP] != 0.0
+    impact, m1, m2, m3, m4 = _rk4_vehicle(
+        state[i], pr, c1, c2, c3, c4, m1, m2, m3, m4, lag, a_half, a_full, aero,
+        wind[i, 0], wind[i, 1], wind[i, 2], h, substeps, k1, k2, k3, k4, tmp,
+    )
+    motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
+    return impact
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -161,26 +165,29 @@ def integrate(state, command, motor, wind, prm, dt, substeps):
     of each vehicle during the step (0 if none).
     """
     impact = np.zeros(state.shape[0])
-    _integrate_range(0, state.shape[0], state, command, motor, wind, prm, dt, substeps, impact)
+    h = dt / substeps
+    k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    for i in range(state.shape[0]):
+        impact[i] = _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp)
     return impact
 
 
 @_jit
-def _command_range(lo, hi, action, prm, hover_action, steps, delay, line, command, effort):
-    """Clip the actions, map them to rotor speeds, pass them through each vehicle's delay line."""
+def _command_row(i, action, prm, hover_action, steps, delay, line, command):
+    """Clip vehicle i's action, map it to rotor speeds, pass them through its delay line; returns
+    the effort sum_j (a_j - a_hover)^2."""
     length = line.shape[1]
-    for i in range(lo, hi):
-        e = 0.0
-        k = steps[i]
-        for j in range(4):
-            a = min(max(action[i, j], -1.0), 1.0)
-            c = _action_to_omega(a, prm[i, P.OMEGA_MAX])
-            e += (a - hover_action[i]) ** 2
-            if length > 1:  # ring buffer: slot k % L takes this command, the one of step k - delay comes out
-                line[i, k % length, j] = c
-                c = line[i, (k - delay[i] + length) % length, j]
-            command[i, j] = c
-        effort[i] = e
+    e = 0.0
+    k = steps[i]
+    for j in range(4):
+        a = min(max(action[i, j], -1.0), 1.0)
+        c = _action_to_omega(a, prm[i, P.OMEGA_MAX])
+        e += (a - hover_action[i]) ** 2
+        if length > 1:  # ring buffer: slot k % L takes this command, the one of step k - delay comes out
+            line[i, k % length, j] = c
+            c = line[i, (k - delay[i] + length) % length, j]
+        command[i, j] = c
+    return e
 
 
 @_jit
@@ -204,18 +211,22 @@ def _measure_row(i, obs, sensor, bias, key, counter, noise):
 
 @_jit
 def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                steps, delay, line, command, sensing, sensor, bias, keys, impact):
-    _command_range(lo, hi, action, prm, hover_action, steps, delay, line, command, rew)  # rew holds the effort
-    _integrate_range(lo, hi, state, command, motor, wind, prm, dt, substeps, impact)
-    _observe_range(lo, hi, state, target, obs)
+                steps, delay, line, command, sensing, sensor, bias, keys):
+    """Every stage for one vehicle before the next (its data stays in L1; a pass per stage over
+    4096 vehicles re-reads ~2 MB each time)."""
+    h = dt / substeps
+    k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
     noise = np.empty(12)
     for i in range(lo, hi):
+        effort = _command_row(i, action, prm, hover_action, steps, delay, line, command)
+        impact = _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp)
+        _observe_row(i, state, target, obs)
         o = obs[i]
         rew[i] = _hover_reward(
             o[O.EX], o[O.EY], o[O.EZ], o[O.PHI], o[O.THETA], o[O.PSI],
-            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], rew[i],
+            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], effort,
         )
-        code[i] = end_code(state[i], target[i], impact[i])
+        code[i] = end_code(state[i], target[i], impact)
         if sensing[i]:
             _measure_row(i, obs, sensor, bias, keys[i], np.uint64(steps[i] + 1), noise)
 
@@ -233,9 +244,28 @@ def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew,
     (N, L, 4) delay lines. Outputs: ``obs`` (N, 12) float32 (measured), ``rew`` (N,) (from the true
     state), ``code`` (N,) int, ``command`` (N, 4) the commands that reached the motors.
     """
-    impact = np.empty(state.shape[0])
     _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
-                motor, steps, delay, line, command, sensing, sensor, bias, keys, impact)
+                motor, steps, delay, line, command, sensing, sensor, bias, keys)
+
+
+PARALLEL_MIN_ENVS = 1024
+"""Batches at least this large use :func:`step_parallel` (unless ``num_threads=1``)."""
+
+
+@numba.njit(cache=True, error_model="numpy", parallel=True)
+def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+                  steps, delay, line, command, sensing, sensor, bias, keys):
+    """:func:`step` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
+    n = state.shape[0]
+    for c in numba.prange(chunks):
+        _step_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
+                    hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys)
+
+
+def parallel_chunks(num_envs: int, num_threads: int | None) -> int:
+    """Blocks to split a batch into: 1 (serial) below PARALLEL_MIN_ENVS or with one thread."""
+    threads = numba.get_num_threads() if num_threads is None else int(num_threads)
+    return max(1, min(threads, numba.config.NUMBA_NUM_THREADS)) if num_envs >= PARALLEL_MIN_ENVS else 1
 
 
 @_jit

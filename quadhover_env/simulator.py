@@ -48,7 +48,7 @@ class HoverSimulator:
 
     def __init__(self, num_envs: int, scenario: Scenario, vehicle=None,
                  substeps: int = SUBSTEPS, randomize: Randomization | str | dict | None = None,
-                 action_history: int = 0, params: QuadParams | None = None):
+                 action_history: int = 0, params: QuadParams | None = None, num_threads: int | None = None):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs!r}")
         if int(substeps) < 1:
@@ -110,6 +110,13 @@ class HoverSimulator:
         self.reward = np.zeros(n)
         self.code = np.zeros(n, dtype=np.int64)
         self._wind_process = scenario.wind.process(n, DT)
+        if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer))
+                                        or num_threads < 1):
+            raise ValueError(f"num_threads must be an int >= 1 (or None: numba's thread count), got {num_threads!r}")
+        self.chunks = kernel.parallel_chunks(n, num_threads)
+        """Blocks the batch is stepped in on numba's threads (1: serial; see :mod:`quadhover_env.kernel`)."""
+        if self.chunks > 1 and hasattr(self._wind_process, "set_chunks"):
+            self._wind_process.set_chunks(self.chunks)
         assert self.prm.shape == (n, N_PARAMS) and self.sensor.shape == (n, N_SENSOR)
 
     def _pack(self, index: np.ndarray) -> None:
@@ -193,11 +200,13 @@ class HoverSimulator:
     def step(self, action: np.ndarray) -> None:
         """Advance every vehicle by one control step; results land in ``obs``, ``reward``, ``code``."""
         self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
-        kernel.step(
-            self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
-            self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
-            self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-        )
+        args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
+                self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
+                self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys)
+        if self.chunks > 1:
+            kernel.step_parallel(self.chunks, *args)
+        else:
+            kernel.step(*args)
         if self.action_history:
             self.history[:, 1:] = self.history[:, :-1]
             self.history[:, 0] = np.clip(action, -1.0, 1.0)

@@ -41,6 +41,8 @@ class QuadHoverVectorEnv(VectorEnv):
         vehicle, randomize, action_history: as for the single env (:class:`~quadhover_env.env.QuadHoverEnv`);
             with ``randomize`` every copy draws its own vehicle at each of its resets. ``vehicle`` may
             also be a list of N vehicles, one per copy: many different vehicles in one kernel call.
+        num_threads: numba threads for batches of at least ``kernel.PARALLEL_MIN_ENVS`` (1024) copies
+            (default None: numba's thread count; 1: serial). Results are identical either way.
 
     ``info`` per step: ``time`` (N,), ``wind`` (N, 3), ``wind_model`` (N,) str, ``rotor_speeds``
     (N, 4), ``altitude`` (N,), ``termination`` (N,) str, each with its ``_key`` mask, as Gymnasium's
@@ -65,6 +67,7 @@ class QuadHoverVectorEnv(VectorEnv):
         vehicle: str | Vehicle | Sequence[str | Vehicle] | None = None,
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
+        num_threads: int | None = None,
     ):
         if render_mode is not None:
             raise ValueError(f"QuadHoverVectorEnv does not render (got render_mode={render_mode!r}); render a single env")
@@ -74,7 +77,8 @@ class QuadHoverVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
         self.scenario = get_scenario(scenario)
-        self.sim = HoverSimulator(num_envs, self.scenario, vehicle, substeps, randomize, action_history, params)
+        self.sim = HoverSimulator(num_envs, self.scenario, vehicle, substeps, randomize, action_history, params,
+                                   num_threads)
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.num_envs = n = self.sim.num_envs

@@ -659,6 +659,14 @@ def _dryden_step(x, keys, steps, k, out):
     _dryden_range(0, x.shape[0], x, keys, steps, k, out)
 
 
+@numba.njit(cache=True, parallel=True)
+def _dryden_step_parallel(chunks, x, keys, steps, k, out):
+    """:func:`_dryden_step` on ``chunks`` blocks of envs on numba's threads (the same numbers)."""
+    n = x.shape[0]
+    for c in numba.prange(chunks):
+        _dryden_range(c * n // chunks, (c + 1) * n // chunks, x, keys, steps, k, out)
+
+
 class _DrydenProcess(_RandomProcess):
     def __init__(self, model: dict[str, np.ndarray], num_envs: int):
         super().__init__(num_envs)
@@ -669,7 +677,11 @@ class _DrydenProcess(_RandomProcess):
         self._keys = np.zeros(num_envs, dtype=np.uint64)
         self._steps = np.zeros(num_envs, dtype=np.uint64)
         self._out = np.zeros((num_envs, 3))
-        self._step = _dryden_step
+        self._chunks = 1
+
+    def set_chunks(self, chunks: int) -> None:
+        """Advance the envs in this many blocks on numba's threads (1: serial)."""
+        self._chunks = int(chunks)
 
     def reset(self, index, rngs) -> None:
         idx = _check_reset_args(self._n, index, rngs)
@@ -682,7 +694,10 @@ class _DrydenProcess(_RandomProcess):
     def velocity(self, t: np.ndarray) -> np.ndarray:
         if not self._ready:
             self._raise_not_ready()
-        self._step(self._x, self._keys, self._steps, self._coef, self._out)
+        if self._chunks > 1:
+            _dryden_step_parallel(self._chunks, self._x, self._keys, self._steps, self._coef, self._out)
+        else:
+            _dryden_step(self._x, self._keys, self._steps, self._coef, self._out)
         return self._out
 
 
@@ -718,6 +733,11 @@ class _SumProcess:
         self._parts = parts
         self._first, self._rest = parts[0], parts[1:]
         self._out = np.zeros((num_envs, 3))
+
+    def set_chunks(self, chunks: int) -> None:
+        for part in self._parts:
+            if hasattr(part, "set_chunks"):
+                part.set_chunks(chunks)
 
     def reset(self, index, rngs) -> None:
         for part in self._parts:  # fixed order: env j's Generator is used by part 0, then part 1, ...

@@ -65,18 +65,63 @@ def test_classical_baselines_survive_every_scenario(policy):
         assert s["crashed"].sum() == 0, scenario
 
 
-def test_pid_integrator_state_and_episode_start():
+def test_pid_state_is_integral_and_shaped_reference_and_resets_at_episode_start():
     pid = PIDHoverPolicy()
+    w, dt = pid.bandwidth, 0.01
     obs = np.zeros((2, 12), np.float32)
-    obs[:, O.EZ] = 0.01  # within the integration band
+    obs[:, O.EZ] = 1.0  # 1 m below the target, at rest: the reference starts here (d = e)
     _, state = pid.predict(obs)
-    np.testing.assert_allclose(state, 0.01 * 0.01)
-    _, state = pid.predict(obs, state=state)
-    np.testing.assert_allclose(state, 0.02 * 0.01)
-    _, state = pid.predict(obs, state=state, episode_start=np.array([True, False]))
-    np.testing.assert_allclose(state, [0.01 * 0.01, 0.03 * 0.01])
+    d_rate = -w * w * 1.0 * dt
+    np.testing.assert_allclose(state[:, 1:], [[1.0 + d_rate * dt, d_rate]] * 2)
+    np.testing.assert_allclose(state[:, 0], (1.0 - state[0, 1]) * dt)  # the integral of e - d
+    later = state.copy()
+    later[1] = [0.3, 0.2, -1.0]
+    _, again = pid.predict(obs, state=later, episode_start=np.array([True, False]))
+    np.testing.assert_allclose(again[0], state[0])  # copy 0 started over
+    assert again[1, 1] < 0.2 and again[1, 0] > 0.3
     single, _ = pid.predict(obs[0])
     assert single.shape == (4,)
+
+
+@pytest.mark.parametrize("mass_factor", [1.2, 1.5])
+def test_pid_integral_removes_a_mass_offset_to_its_closed_form_steady_state(mass_factor):
+    """Flown with the nominal model on a heavier vehicle, the thrust feed-forward falls short by
+    m_true / m_nom - 1 of g; at rest the integral term must supply exactly that: Ki I = g (f - 1)."""
+    import dataclasses
+
+    from quadhover_env import VEHICLES
+    from quadhover_env.vector_env import QuadHoverVectorEnv
+
+    ideal = VEHICLES["ideal"]
+    heavy = dataclasses.replace(ideal, params=dataclasses.replace(ideal.params, m=ideal.params.m * mass_factor))
+    env = QuadHoverVectorEnv(1, "hover", vehicle=heavy)
+    obs, _ = env.reset(seed=0)
+    pid, state = PIDHoverPolicy(), None
+    for _ in range(env.max_episode_steps - 1):
+        action, state = pid.predict(obs, state=state)
+        obs, _, terminated, _, _ = env.step(action)
+        assert not terminated[0]
+    assert abs(obs[0, O.EZ]) < 0.005 and abs(obs[0, O.VZ]) < 1e-3
+    assert pid.ki * state[0, 0] == pytest.approx(PARAMS.g * (mass_factor - 1.0), rel=0.01)
+
+
+def test_pid_integral_is_clamped_when_the_offset_is_beyond_its_authority():
+    import dataclasses
+
+    from baselines.pid import INTEGRAL_ACCEL_LIMIT
+    from quadhover_env import VEHICLES
+
+    ideal = VEHICLES["ideal"]
+    heavy = dataclasses.replace(ideal, params=dataclasses.replace(ideal.params, m=ideal.params.m * 2.5))
+    pid = PIDHoverPolicy()
+    s = score(rollout(pid, "hover", [0], vehicle=heavy))
+    assert s["crashed"][0] == 0.0  # it climbs as far as the clamp lets it, and stays up
+    obs = np.zeros((1, 12), np.float32)
+    obs[0, O.EZ] = 0.5
+    state = np.array([[0.0, 0.0, 0.0]])
+    for _ in range(3000):
+        _, state = pid.predict(obs, state=state)
+    assert pid.ki * state[0, 0] == pytest.approx(INTEGRAL_ACCEL_LIMIT)
 
 
 @pytest.mark.parametrize("policy", [LQRHoverPolicy(), PIDHoverPolicy()], ids=repr)

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import gymnasium as gym
+import numba
 import numpy as np
 import pytest
 
@@ -429,3 +430,48 @@ def test_closed_form_rotor_sums_equal_a_per_rotor_loop():
             moment += np.cross(r_i, h_i) - k_flap * w * np.cross(v_i, [0.0, 0.0, 1.0])
         np.testing.assert_allclose(got[:3], rot @ force, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(got[3:], moment, rtol=1e-10, atol=1e-12)
+
+
+def test_threaded_batch_equals_serial_batch_bit_for_bit():
+    """From kernel.PARALLEL_MIN_ENVS copies on, the step runs on numba's threads: the same numbers."""
+    from quadhover_env.kernel import PARALLEL_MIN_ENVS
+
+    n = PARALLEL_MIN_ENVS
+    kw = dict(vehicle="realistic", randomize="realistic", action_history=1)
+    threaded = QuadHoverVectorEnv(n, "turbulence", num_threads=2, **kw)
+    serial = QuadHoverVectorEnv(n, "turbulence", num_threads=1, **kw)
+    assert threaded.sim.chunks == min(2, numba.config.NUMBA_NUM_THREADS) and serial.sim.chunks == 1
+    a, _ = threaded.reset(seed=3)
+    b, _ = serial.reset(seed=3)
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        act = np.clip(-0.05 + 0.2 * rng.standard_normal((n, 4)), -1, 1).astype(np.float32)
+        a, ra, ta, _, _ = threaded.step(act)
+        b, rb, tb, _, _ = serial.step(act)
+        assert np.array_equal(a, b) and np.array_equal(ra, rb) and np.array_equal(ta, tb)
+    assert np.array_equal(threaded.sim.state, serial.sim.state)
+    with pytest.raises(ValueError, match="num_threads"):
+        QuadHoverVectorEnv(4, "hover", num_threads=0)
+
+
+def test_description_rows_pack_like_the_dataclasses_and_round_trip():
+    from quadhover_env.vehicle import DESCRIPTION_KEYS, pack_descriptions
+
+    dist = Randomization.from_dict({"m": {"relative": (-0.2, 0.2)}, "inertia": {"relative": (-0.3, 0.3)},
+                                    "k_d": (0.0, 2e-4), "delay_steps": (0, 4), "noise": (0.5, 2.0)})
+    drawn = [dist.sample(VEHICLES["realistic"], np.random.default_rng(s)) for s in range(5)]
+    for v in [VEHICLES["ideal"], VEHICLES["realistic"], *drawn]:
+        row = np.array([list(v.describe().values())])
+        assert tuple(v.describe()) == DESCRIPTION_KEYS
+        prm, delay, noise, bias = pack_descriptions(row)
+        np.testing.assert_array_equal(prm[0], v.as_array())
+        assert delay[0] == v.delay_steps
+        np.testing.assert_array_equal(np.stack([noise[0], bias[0]]), v.sensor.as_array())
+        assert Vehicle.from_description(row[0]) == v
+    assert len({v.delay_steps for v in drawn}) > 1 and len({v.params.m for v in drawn}) == 5
+    # the inertia factor scales all three axes alike; the noise factor every std
+    for v in drawn:
+        s = v.params.Ix / VEHICLES["realistic"].params.Ix
+        assert v.params.Iz / VEHICLES["realistic"].params.Iz == pytest.approx(s) and 0.7 <= s <= 1.3
+        f = v.sensor.position / VEHICLES["realistic"].sensor.position
+        assert v.sensor.rate / VEHICLES["realistic"].sensor.rate == pytest.approx(f) and 0.5 <= f <= 2.0
