@@ -23,7 +23,7 @@ from .evaluate import evaluate_policy, rows_to_csv, scorecard_rows, seeds_for
 from .policies import BUILTIN, make_policy
 from .stats import stratified_iqm_ci
 
-DEFAULT_POLICIES = ("pretrained", "fuzzy", "fuzzy-tuned", "pid", "lqr")
+DEFAULT_POLICIES = ("pretrained", "pretrained-robust", "fuzzy", "fuzzy-tuned", "fuzzy-cascade", "pid", "lqr")
 TABLE_METRICS = (
     "crashed", "rise_time", "settling_time", "overshoot", "steady_state_error", "iae", "itae",
     "gust_peak_deviation", "gust_recovery_time", "attitude_rms", "horizontal_drift", "control_effort",
@@ -36,7 +36,7 @@ class CompareConfig:
     """Compare policies on identical seeded episodes."""
 
     policies: tuple[str, ...] = DEFAULT_POLICIES
-    """Policies: fuzzy, fuzzy-tuned, pid, lqr, pretrained, or paths to model .zip files."""
+    """Policies: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, or paths to model .zip files."""
     scenarios: tuple[str, ...] = tuple(SCENARIOS)
     """Scenarios to run (all by default)."""
     episodes: int = 20

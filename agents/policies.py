@@ -1,4 +1,6 @@
-"""Policies by name for ``quadhover evaluate`` / ``compare``: fuzzy, fuzzy-tuned, pid, lqr, pretrained, PATH.zip.
+"""Policies by name for ``quadhover evaluate`` / ``compare`` / ``robustness``.
+
+Names: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, or PATH.zip.
 
 Every entry returns an object with SB3's ``predict``, so one harness scores them all. A trained SB3
 model is wrapped with the observation normaliser it was trained with (``vecnormalize.pkl`` beside
@@ -20,6 +22,8 @@ from .errors import UserError
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
 PRETRAINED_MODEL = PRETRAINED_DIR / "ppo_quadhover.zip"
+ROBUST_DIR = PRETRAINED_DIR / "robust"
+ROBUST_MODEL = ROBUST_DIR / "ppo_quadhover_robust.zip"
 
 
 def _fuzzy(variant: str) -> Callable[[QuadParams], object]:
@@ -43,16 +47,30 @@ def _lqr(params: QuadParams):
     return LQRHoverPolicy(params)
 
 
+def _fuzzy_cascade(params: QuadParams):
+    from baselines.fuzzy_cascade import FuzzyCascadePolicy
+
+    return FuzzyCascadePolicy(params)
+
+
 def _pretrained(params: QuadParams):
     return load_sb3_policy(PRETRAINED_MODEL)
+
+
+def _pretrained_robust(params: QuadParams):
+    policy = load_sb3_policy(ROBUST_MODEL, ROBUST_DIR / "vecnormalize.pkl")
+    policy.name = "pretrained-robust"
+    return policy
 
 
 BUILTIN: dict[str, Callable[[QuadParams], object]] = {
     "fuzzy": _fuzzy("paper"),
     "fuzzy-tuned": _fuzzy("tuned"),
+    "fuzzy-cascade": _fuzzy_cascade,
     "pid": _pid,
     "lqr": _lqr,
     "pretrained": _pretrained,
+    "pretrained-robust": _pretrained_robust,
 }
 """Policy names accepted by the CLI (besides a path to a model .zip)."""
 
@@ -123,13 +141,15 @@ def _trained_env_kwargs(model_path: Path) -> dict:
     import json
 
     for folder in (model_path.parent, model_path.parent.parent):
-        config = folder / "config.json"
-        if config.is_file():
-            try:
-                k = int(json.loads(config.read_text()).get("action_history", 0))
-            except (ValueError, TypeError, AttributeError):
-                raise UserError(f"cannot read the run configuration {config}") from None
-            return {"action_history": k} if k else {}
+        for name, key in (("config.json", None), ("PROVENANCE.json", "config")):  # a run, or a shipped model
+            config = folder / name
+            if config.is_file():
+                try:
+                    data = json.loads(config.read_text())
+                    k = int((data[key] if key else data).get("action_history", 0))
+                except (ValueError, TypeError, AttributeError, KeyError):
+                    raise UserError(f"cannot read the run configuration {config}") from None
+                return {"action_history": k} if k else {}
     return {}
 
 

@@ -39,7 +39,7 @@ from .perturbations import DEFAULT_GRID, Perturbation, parse_perturbation
 from .policies import BUILTIN, make_policy
 from .stats import stratified_iqm_ci
 
-DEFAULT_POLICIES = ("pretrained", "fuzzy", "fuzzy-tuned", "pid", "lqr")
+DEFAULT_POLICIES = ("pretrained", "pretrained-robust", "fuzzy", "fuzzy-tuned", "fuzzy-cascade", "pid", "lqr")
 ROBUSTNESS_SCENARIOS = ("hover", "gust", "tilted", "turbulence")
 TABLE_METRICS = ("crashed", "iae", "gust_peak_deviation", "control_effort", "action_smoothness")
 """The tables of robustness.md (gust_peak_deviation only where the scenario has a gust window)."""
@@ -50,7 +50,7 @@ class RobustnessConfig:
     """Every policy on identical seeded episodes under each perturbation of a grid."""
 
     policies: tuple[str, ...] = DEFAULT_POLICIES
-    """Policies: fuzzy, fuzzy-tuned, pid, lqr, pretrained, or paths to model .zip files."""
+    """Policies: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, or paths to model .zip files."""
     scenarios: tuple[str, ...] = ROBUSTNESS_SCENARIOS
     """Scenarios to run."""
     grid: tuple[str, ...] = DEFAULT_GRID

@@ -144,6 +144,8 @@ class FuzzyHoverPolicy:
         if variant not in VARIANTS:
             raise ValueError(f"unknown FuzzyHoverPolicy variant {variant!r}; valid variants: {', '.join(VARIANTS)}")
         self.variant = variant
+        self.env_kwargs: dict = {}
+        """``gym.make`` keywords it must be flown with (none: the plain 12-number observation)."""
         self._base_altitude = paper_altitude_controller()
         self._base_attitude = paper_attitude_controller()
         self.params = params

@@ -90,6 +90,8 @@ class LQRHoverPolicy:
             raise ValueError(f"params must be a QuadParams, got {type(params).__name__}")
         self.params = params
         self.gain = lqr_gain(params, limits)
+        self.env_kwargs: dict = {}
+        """``gym.make`` keywords it must be flown with (none: the plain 12-number observation)."""
 
     def __repr__(self) -> str:
         return "LQRHoverPolicy()"

@@ -224,11 +224,29 @@ RANDOMIZATIONS: dict[str, Randomization] = {
         "delay_steps": (0, 3),
         "noise": (0.5, 2.0),
     }, name="realistic"),
+    "wide": Randomization.from_dict({
+        "m": {"relative": (-0.25, 0.55)},
+        "inertia": {"relative": (-0.35, 0.6)},
+        "b": {"relative": (-0.25, 0.1)},
+        "k": {"relative": (-0.2, 0.2)},
+        "d": {"relative": (-0.05, 0.05)},
+        "drag_xy": {"relative": (-0.3, 0.3)},
+        "drag_z": {"relative": (-0.3, 0.3)},
+        "motor_tau": (0.0, 0.12),
+        "k_d": (0.0, 3.2e-4),
+        "k_flap": (0.0, 1.2e-5),
+        "delay_steps": (0, 6),
+        "noise": (0.0, 2.5),
+    }, name="wide"),
 }
 """Frozen distributions. ``realistic``: mass +-20 %, inertia x0.7-1.3, thrust coefficient +-10 %, drag
 torque coefficient +-20 %, arm +-5 %, linear drags +-30 %, motor time constant 20-100 ms, rotor drag
 and flapping +-50 %, delay 0-3 steps, sensor noise x0.5-2 (of the base vehicle's; use it with
-``vehicle="realistic"``, whose noise is not zero)."""
+``vehicle="realistic"``, whose noise is not zero). ``wide``: the training distribution of the
+robust policy, around ``vehicle="realistic"``: a margin beyond every vehicle row of the robustness
+grid (mass -25..+55 %, inertia x0.65-1.6, thrust coefficient -25..+10 %, motor lag 0-120 ms, delay
+0-6 steps, sensor noise x0-2.5, rotor drag and flapping 0-2x the realistic preset's), so the ideal
+vehicle and every single perturbation of the grid lie inside it."""
 
 
 def get_randomization(spec) -> Randomization | None:
