@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from quadhover_env import SCENARIOS, VEHICLES, Scenario, get_randomization, get_scenario
+from quadhover_env.reward import W_EFFORT
 
 ALGOS = ("ppo", "sac")
 """Algorithms ``quadhover train`` knows."""
@@ -88,8 +89,10 @@ def parse_randomize(spec: str):
         raise ValueError(f"--randomize: {e}") from None
 
 
-def env_options(vehicle: str, randomize: str = "none", action_history: int = 0) -> dict[str, Any]:
-    """The env keywords of a run's ``--vehicle``, ``--randomize`` and ``--action-history`` (validated)."""
+def env_options(vehicle: str, randomize: str = "none", action_history: int = 0,
+                action_rate_penalty: float = 0.0, effort_penalty: float = W_EFFORT) -> dict[str, Any]:
+    """The env keywords of a run's ``--vehicle``, ``--randomize``, ``--action-history`` and
+    ``--action-rate-penalty`` (validated)."""
     opts: dict[str, Any] = {"vehicle": parse_vehicle(vehicle)}
     dist = parse_randomize(randomize)
     if dist is not None:
@@ -98,6 +101,15 @@ def env_options(vehicle: str, randomize: str = "none", action_history: int = 0) 
         raise ValueError(f"--action-history must be an int in [0, 100], got {action_history!r}")
     if action_history:
         opts["action_history"] = action_history
+    import math
+
+    for name, w in (("action-rate-penalty", action_rate_penalty), ("effort-penalty", effort_penalty)):
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or w < 0:
+            raise ValueError(f"--{name} must be a finite number >= 0, got {w!r}")
+    if action_rate_penalty:
+        opts["action_rate_penalty"] = float(action_rate_penalty)
+    if effort_penalty != W_EFFORT:
+        opts["effort_penalty"] = float(effort_penalty)
     return opts
 
 
@@ -134,6 +146,13 @@ class TrainConfig:
     action_history: int = 0
     """Append the last k actions to the observation (helps under delay and motor lag); the
     evaluation of the trained model uses the same k (read from config.json)."""
+    action_rate_penalty: float = 0.0
+    """Reward weight w on sum_i (a_i - a_i,prev)^2, the change of the action per step (0: off). A
+    learned policy otherwise chatters: the first robust candidate (w = 0) moved its actions ~800x
+    more per step than PID, and 4-13x more rotor effort under sensor noise. Training only: the
+    evaluation scorecard does not use the reward."""
+    effort_penalty: float = W_EFFORT
+    """Reward weight on sum_i (a_i - a_hover)^2, the rotor effort (the env's default 0.05). Training only."""
     out: str = ""
     """Output directory (default runs/<algo>_<scenario>_s<seed>); created if missing."""
     resume: str = ""

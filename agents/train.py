@@ -75,7 +75,7 @@ def validate(cfg: TrainConfig) -> tuple:
     if not cfg.net_arch or min(cfg.net_arch) <= 0:
         raise UserError(f"--net-arch must be positive layer sizes, got {cfg.net_arch}")
     try:
-        env_options(cfg.vehicle, cfg.randomize, cfg.action_history)
+        env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
     except ValueError as e:
         raise UserError(str(e)) from None
     if cfg.n_envs < len(scenarios):
@@ -136,7 +136,7 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
     from .vec_adapter import QuadHoverSB3VecEnv
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
-    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history)
+    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
     train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **opts), str(monitor_file),
                                info_keywords=("termination",))
     if vn_path is None:

@@ -13,6 +13,7 @@ from .randomization import Randomization
 from .scenarios import Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
 from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
+from .reward import W_EFFORT
 from .vehicle import Vehicle
 
 
@@ -100,6 +101,9 @@ class QuadHoverEnv(gym.Env):
       (``"realistic"``), a dict or a :class:`~quadhover_env.randomization.Randomization`; the drawn
       vehicle is ``info["vehicle"]`` at reset.
     * ``action_history``: append the last k actions to the observation (0: off).
+    * ``action_rate_penalty``: reward weight w on sum_i (a_i - a_i,prev)^2 (0: off; see
+      :mod:`quadhover_env.reward`); ``effort_penalty``: the reward weight on sum_i (a_i - a_hover)^2
+      (default 0.05).
     * ``params``: :class:`~quadhover_env.params.QuadParams` replacing the vehicle's (default: its own).
     * ``render_mode``: ``"rgb_array"`` (H x W x 3 uint8: side view and altitude trace) or ``"human"``.
     * ``substeps``: RK4 sub-steps per 10 ms control step.
@@ -125,11 +129,14 @@ class QuadHoverEnv(gym.Env):
         vehicle: str | Vehicle | None = None,
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
+        action_rate_penalty: float = 0.0,
+        effort_penalty: float = W_EFFORT,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.scenario = get_scenario(scenario)
-        self.sim = HoverSimulator(1, self.scenario, vehicle, substeps, randomize, action_history, params)
+        self.sim = HoverSimulator(1, self.scenario, vehicle, substeps, randomize, action_history, params,
+                                  action_rate_penalty=action_rate_penalty, effort_penalty=effort_penalty)
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.render_mode = render_mode

@@ -173,21 +173,24 @@ def integrate(state, command, motor, wind, prm, dt, substeps):
 
 
 @_jit
-def _command_row(i, action, prm, hover_action, steps, delay, line, command):
+def _command_row(i, action, prm, hover_action, steps, delay, line, command, last):
     """Clip vehicle i's action, map it to rotor speeds, pass them through its delay line; returns
-    the effort sum_j (a_j - a_hover)^2."""
+    the effort sum_j (a_j - a_hover)^2 and the change sum_j (a_j - last_j)^2 (``last`` <- a)."""
     length = line.shape[1]
     e = 0.0
+    change = 0.0
     k = steps[i]
     for j in range(4):
         a = min(max(action[i, j], -1.0), 1.0)
         c = _action_to_omega(a, prm[i, P.OMEGA_MAX])
         e += (a - hover_action[i]) ** 2
+        change += (a - last[i, j]) ** 2
+        last[i, j] = a
         if length > 1:  # ring buffer: slot k % L takes this command, the one of step k - delay comes out
             line[i, k % length, j] = c
             c = line[i, (k - delay[i] + length) % length, j]
         command[i, j] = c
-    return e
+    return e, change
 
 
 @_jit
@@ -211,20 +214,20 @@ def _measure_row(i, obs, sensor, bias, key, counter, noise):
 
 @_jit
 def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                steps, delay, line, command, sensing, sensor, bias, keys):
+                steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort):
     """Every stage for one vehicle before the next (its data stays in L1; a pass per stage over
     4096 vehicles re-reads ~2 MB each time)."""
     h = dt / substeps
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
     noise = np.empty(12)
     for i in range(lo, hi):
-        effort = _command_row(i, action, prm, hover_action, steps, delay, line, command)
+        effort, change = _command_row(i, action, prm, hover_action, steps, delay, line, command, last)
         impact = _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp)
         _observe_row(i, state, target, obs)
         o = obs[i]
         rew[i] = _hover_reward(
             o[O.EX], o[O.EY], o[O.EZ], o[O.PHI], o[O.THETA], o[O.PSI],
-            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], effort,
+            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], effort, change, w_change, w_effort,
         )
         code[i] = end_code(state[i], target[i], impact)
         if sensing[i]:
@@ -233,19 +236,21 @@ def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_ac
 
 @numba.njit(cache=True, error_model="numpy")
 def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-         steps, delay, line, command, sensing, sensor, bias, keys):
+         steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort):
     """One control step for N vehicles (the stages of the module docstring), in place.
 
     Inputs: ``action`` (N, 4) finite (checked by the caller), ``wind`` (N, 3), ``target`` (N, 3),
     ``prm`` (N, N_PARAMS), ``hover_action`` (N,), ``steps`` (N,) steps since each episode start,
     ``delay`` (N,) int, ``sensing`` (N,) bool (sensor model on), ``sensor`` (N, 4) noise stds by
-    :class:`~quadhover_env.vehicle.SN`, ``bias`` (N, 12), ``keys`` (N,) uint64 noise keys.
+    :class:`~quadhover_env.vehicle.SN`, ``bias`` (N, 12), ``keys`` (N,) uint64 noise keys,
+    ``last`` (N, 4) the previous clipped actions (updated in place), ``w_change`` the reward weight
+    on their change (``action_rate_penalty``), ``w_effort`` the weight on the effort (``effort_penalty``).
     State, written in place: ``state`` (N, 12), ``motor`` (N, 4) actual rotor speeds, ``line``
     (N, L, 4) delay lines. Outputs: ``obs`` (N, 12) float32 (measured), ``rew`` (N,) (from the true
     state), ``code`` (N,) int, ``command`` (N, 4) the commands that reached the motors.
     """
     _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
-                motor, steps, delay, line, command, sensing, sensor, bias, keys)
+                motor, steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort)
 
 
 PARALLEL_MIN_ENVS = 1024
@@ -254,12 +259,13 @@ PARALLEL_MIN_ENVS = 1024
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
 def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                  steps, delay, line, command, sensing, sensor, bias, keys):
+                  steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort):
     """:func:`step` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
     n = state.shape[0]
     for c in numba.prange(chunks):
         _step_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
-                    hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys)
+                    hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys,
+                    last, w_change, w_effort)
 
 
 def parallel_chunks(num_envs: int, num_threads: int | None) -> int:

@@ -19,6 +19,7 @@ import numpy as np
 from . import kernel
 from .params import N_PARAMS, P, QuadParams
 from .randomization import Randomization, get_randomization
+from .reward import W_EFFORT
 from .scenarios import DT, Scenario
 from .spaces import N_ACTION, N_OBS, omega_to_action
 from .state import N_STATE
@@ -43,12 +44,21 @@ def check_action_history(k) -> int:
     return int(k)
 
 
+def check_penalty(name: str, w) -> float:
+    """A reward weight (``action_rate_penalty``, ``effort_penalty``) must be a finite number >= 0."""
+    if isinstance(w, (bool, np.bool_)) or not isinstance(w, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(w) or w < 0:
+        raise ValueError(f"{name} must be a finite number >= 0 (a reward weight, see quadhover_env.reward), got {w!r}")
+    return float(w)
+
+
 class HoverSimulator:
     """N quadrotors flying one scenario."""
 
     def __init__(self, num_envs: int, scenario: Scenario, vehicle=None,
                  substeps: int = SUBSTEPS, randomize: Randomization | str | dict | None = None,
-                 action_history: int = 0, params: QuadParams | None = None, num_threads: int | None = None):
+                 action_history: int = 0, params: QuadParams | None = None, num_threads: int | None = None,
+                 action_rate_penalty: float = 0.0, effort_penalty: float = W_EFFORT):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs!r}")
         if int(substeps) < 1:
@@ -71,6 +81,8 @@ class HoverSimulator:
             for base in dict.fromkeys(bases):
                 self.randomize.check(base)
         self.action_history = check_action_history(action_history)
+        self.action_rate_penalty = check_penalty("action_rate_penalty", action_rate_penalty)
+        self.effort_penalty = check_penalty("effort_penalty", effort_penalty)
         self.substeps = int(substeps)
         self.dt = DT
         max_delay = max(max(b.delay_steps for b in bases), (self.randomize.max_delay or 0) if self.randomize else 0)
@@ -96,6 +108,8 @@ class HoverSimulator:
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
+        self.last_action = np.zeros((n, N_ACTION))
+        """The previous clipped action of each copy (the reward's ``action_rate_penalty`` term)."""
 
         self.state = np.zeros((n, N_STATE))
         self.target = np.tile(np.asarray(scenario.target, dtype=np.float64), (n, 1))
@@ -191,7 +205,9 @@ class HoverSimulator:
         self.rotor_speeds[index] = speed[:, None]
         self.command[index] = speed[:, None]
         self.line[index] = speed[:, None, None]
-        self.history[index] = omega_to_action(speed, self.prm[index, P.OMEGA_MAX])[:, None, None]
+        initial = omega_to_action(speed, self.prm[index, P.OMEGA_MAX])
+        self.history[index] = initial[:, None, None]
+        self.last_action[index] = initial[:, None]
         self.steps[index] = 0
         self.wind[index] = 0.0
         kernel.observe_measured(index, self.state, self.target, self.obs, self.sensing, self.sensor, self.bias,
@@ -202,7 +218,8 @@ class HoverSimulator:
         self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
         args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
-                self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys)
+                self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
+                self.last_action, self.action_rate_penalty, self.effort_penalty)
         if self.chunks > 1:
             kernel.step_parallel(self.chunks, *args)
         else:

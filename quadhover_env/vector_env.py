@@ -20,6 +20,7 @@ from .randomization import Randomization
 from .scenarios import Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
 from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
+from .reward import W_EFFORT
 from .vehicle import Vehicle
 
 _REASONS = np.array(TERMINATION_REASONS)
@@ -68,6 +69,8 @@ class QuadHoverVectorEnv(VectorEnv):
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
         num_threads: int | None = None,
+        action_rate_penalty: float = 0.0,
+        effort_penalty: float = W_EFFORT,
     ):
         if render_mode is not None:
             raise ValueError(f"QuadHoverVectorEnv does not render (got render_mode={render_mode!r}); render a single env")
@@ -78,7 +81,7 @@ class QuadHoverVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.scenario = get_scenario(scenario)
         self.sim = HoverSimulator(num_envs, self.scenario, vehicle, substeps, randomize, action_history, params,
-                                   num_threads)
+                                   num_threads, action_rate_penalty, effort_penalty)
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.num_envs = n = self.sim.num_envs

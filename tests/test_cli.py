@@ -52,7 +52,7 @@ def test_reproduce_smoke(tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["evaluate", "--policy", "dqn"], "unknown policy 'dqn'; valid: fuzzy, fuzzy-tuned, pid, lqr, pretrained"),
+        (["evaluate", "--policy", "dqn"], "unknown policy 'dqn'; valid: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust"),
         (["evaluate", "--scenario", "storm"], "unknown scenario 'storm'; valid names: hover, gust"),
         (["evaluate", "--policy", "missing.zip"], "model file not found: missing.zip"),
         (["evaluate", "--episodes", "0"], "--episodes must be >= 1"),

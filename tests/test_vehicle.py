@@ -475,3 +475,26 @@ def test_description_rows_pack_like_the_dataclasses_and_round_trip():
         assert v.params.Iz / VEHICLES["realistic"].params.Iz == pytest.approx(s) and 0.7 <= s <= 1.3
         f = v.sensor.position / VEHICLES["realistic"].sensor.position
         assert v.sensor.rate / VEHICLES["realistic"].sensor.rate == pytest.approx(f) and 0.5 <= f <= 2.0
+
+
+def test_action_rate_and_effort_penalties_enter_the_reward_in_closed_form():
+    """reward = exp(-cost): a weight w on sum (a - a_prev)^2 (or on the effort) multiplies it by
+    exp(-w * that sum), and the defaults leave the reward exactly as before."""
+    plain = QuadHoverEnv("hover")
+    rate = QuadHoverEnv("hover", action_rate_penalty=0.7)
+    effort = QuadHoverEnv("hover", effort_penalty=0.3)
+    for env in (plain, rate, effort):
+        env.reset(seed=4)
+    a1 = np.array([0.1, -0.2, 0.3, 0.0], np.float32)
+    a2 = np.array([-0.3, 0.2, 0.1, 0.05], np.float32)
+    hover = float(plain.sim.hover_action[0])
+    for action, prev in ((a1, np.full(4, -1.0)), (a2, a1)):  # on the ground the motors start at rest (-1)
+        r0 = plain.step(action)[1]
+        rr = rate.step(action)[1]
+        re = effort.step(action)[1]
+        a, p = action.astype(np.float64), prev.astype(np.float64)
+        assert rr == pytest.approx(r0 * np.exp(-0.7 * np.sum((a - p) ** 2)), rel=1e-12)
+        assert re == pytest.approx(r0 * np.exp(-(0.3 - 0.05) * np.sum((a - hover) ** 2)), rel=1e-12)
+    for kw in (dict(action_rate_penalty=-1.0), dict(effort_penalty=float("nan")), dict(action_rate_penalty="1")):
+        with pytest.raises(ValueError, match="finite number >= 0"):
+            QuadHoverEnv("hover", **kw)

@@ -1,0 +1,99 @@
+"""Ship a trained model: copy it and its normaliser into the package, with a PROVENANCE.json.
+
+    python -m agents.provenance runs/robust_arp_s1 agents/pretrained/robust ppo_quadhover_robust.zip \\
+        --log runs/robust_arp_s1.log --note "seed 1 of 3 (0, 1, 2), chosen by ..."
+
+PROVENANCE.json records the command that trained the run (rebuilt from its ``config.json``), the
+seed, the steps of the shipped checkpoint and of the run, the wall time, the library versions and
+the SHA-256 of every shipped file; ``tests/test_pretrained.py`` checks the hashes against the files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import platform
+import re
+import shutil
+from importlib import metadata
+from pathlib import Path
+
+from .atomic import atomic_write, atomic_write_text
+
+_LIBRARIES = ("numpy", "torch", "stable_baselines3", "gymnasium", "numba", "scipy")
+_COMMAND_FIELDS = ("algo", "scenario", "vehicle", "randomize", "action_history", "action_rate_penalty", "effort_penalty",
+                   "learning_rate", "timesteps", "seed", "out")
+_DEFAULTS = {"vehicle": "ideal", "randomize": "none", "action_history": 0, "action_rate_penalty": 0.0,
+             "effort_penalty": 0.05, "learning_rate": 3e-4}
+
+
+def train_command(config: dict) -> str:
+    """The ``quadhover train`` command line of a run's ``config.json`` (options at their default omitted)."""
+    parts = ["quadhover train"]
+    for key in _COMMAND_FIELDS:
+        value = config.get(key)
+        if key in _DEFAULTS and value == _DEFAULTS[key]:
+            continue
+        parts.append(f"--{key.replace('_', '-')} {value}")
+    return " ".join(parts + ["--no-progress-bar"])
+
+
+def _wall_time(log: Path | None) -> float | None:
+    if log is None or not log.is_file():
+        return None
+    m = re.search(r"trained [\d,]+ steps in ([\d.]+) s", log.read_text())
+    return float(m.group(1)) if m else None
+
+
+def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: str = "") -> dict:
+    from stable_baselines3 import PPO
+
+    config = json.loads((run / "config.json").read_text())
+    dest.mkdir(parents=True, exist_ok=True)
+    model, normaliser = dest / model_name, dest / "vecnormalize.pkl"
+    for src, dst in ((run / "best_model.zip", model), (run / "best_vecnormalize.pkl", normaliser)):
+        atomic_write(dst, lambda tmp, src=src: shutil.copyfile(src, tmp))
+    versions = {}
+    for lib in _LIBRARIES:
+        try:
+            versions[lib] = metadata.version(lib.replace("_", "-"))
+        except metadata.PackageNotFoundError:
+            pass
+    versions["python"] = platform.python_version()
+    steps = int(PPO.load(model, device="cpu").num_timesteps)
+    prov = {
+        "command": train_command(config),
+        "files": {model.name: f"{run}/best_model.zip (the best training evaluation, at {steps:,} steps)",
+                  normaliser.name: f"{run}/best_vecnormalize.pkl (the normaliser saved with it)"},
+        "sha256": {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in (model, normaliser)},
+        "seed": config["seed"],
+        "timesteps": steps,
+        "run_timesteps": config["timesteps"],
+        "machine": "2-core CPU, torch.set_num_threads(1)",
+        "wall_time_s": _wall_time(log),
+        "library_versions": versions,
+        "config": config,
+        "selection": "best_model = fewest crashes, then highest mean reward, over the training evaluations every "
+                     f"{config['eval_freq']:,} steps on seeds {config['eval_seed']}-{config['eval_seed'] + config['n_eval_episodes'] - 1} "
+                     "of each scenario, flown on the training distribution (disjoint from the scored seeds 0-19)",
+        "note": note,
+    }
+    atomic_write_text(dest / "PROVENANCE.json", json.dumps(prov, indent=2) + "\n")
+    return prov
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", type=Path)
+    ap.add_argument("dest", type=Path)
+    ap.add_argument("model_name")
+    ap.add_argument("--log", type=Path)
+    ap.add_argument("--note", default="")
+    args = ap.parse_args()
+    prov = ship(args.run, args.dest, args.model_name, args.log, args.note)
+    print(json.dumps({k: prov[k] for k in ("command", "timesteps", "wall_time_s", "sha256")}, indent=2))
+
+
+if __name__ == "__main__":
+    main()

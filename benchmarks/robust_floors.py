@@ -1,0 +1,78 @@
+"""Check the robust policy's floors (issue: policies that survive a real vehicle) on a `quadhover robustness` CSV.
+
+    quadhover robustness --policies pretrained-robust pid fuzzy --out runs/rob
+    python benchmarks/robust_floors.py runs/rob/robustness.csv --policy pretrained-robust
+
+Per perturbation row of the grid: crashes on hover, gust and tilted (floor 0); turbulence crashes
+vs PID's (floor: no more); gust peak deviation and altitude IAE (median) vs the paper-literal
+fuzzy controller (floor: lower); rotor effort and action smoothness (median) vs PID's under the
+sensor noise rows (floor: within 3x). Prints one line per row and the rows that miss a floor.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from collections import defaultdict
+
+import numpy as np
+
+
+def load(path):
+    data = defaultdict(lambda: defaultdict(list))  # (perturbation, scenario, policy) -> metric -> values
+    order = []
+    for row in csv.DictReader(open(path)):
+        key = (row["perturbation"], row["scenario"], row["policy"])
+        if row["perturbation"] not in order:
+            order.append(row["perturbation"])
+        for k, v in row.items():
+            if k not in ("perturbation", "family", "scenario", "policy", "termination"):
+                data[key][k].append(float(v) if v not in ("", "nan") else np.nan)
+    return data, order
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("csv")
+    ap.add_argument("--policy", required=True, help="the robust policy's name in the CSV")
+    ap.add_argument("--pid", default="pid")
+    ap.add_argument("--fuzzy", default="fuzzy")
+    args = ap.parse_args()
+    data, order = load(args.csv)
+    med = lambda key, m: float(np.nanmedian(data[key][m])) if data[key][m] else np.nan  # noqa: E731
+    crashes = lambda key: int(np.nansum(data[key]["crashed"]))  # noqa: E731
+    misses = []
+    print("| perturbation | crashes hover/gust/tilted/turb (PID turb) | gust peak vs fuzzy | gust IAE vs fuzzy | effort / PID | smoothness / PID |")
+    print("|---|---|---|---|---:|---:|")
+    for pert in order:
+        r = {s: (pert, s, args.policy) for s in ("hover", "gust", "tilted", "turbulence")}
+        c = {s: crashes(k) for s, k in r.items()}
+        pid_turb = crashes((pert, "turbulence", args.pid))
+        peak, peak_f = med(r["gust"], "gust_peak_deviation"), med((pert, "gust", args.fuzzy), "gust_peak_deviation")
+        iae, iae_f = med(r["gust"], "iae"), med((pert, "gust", args.fuzzy), "iae")
+        eff = med(r["hover"], "control_effort") / med((pert, "hover", args.pid), "control_effort")
+        smo = med(r["hover"], "action_smoothness") / med((pert, "hover", args.pid), "action_smoothness")
+        row_miss = []
+        if c["hover"] or c["gust"] or c["tilted"]:
+            row_miss.append("crashes")
+        if c["turbulence"] > pid_turb:
+            row_miss.append("turbulence crashes > PID")
+        if np.isfinite(peak_f) and not peak < peak_f:  # n/a where the grid row has no gust episodes
+            row_miss.append("gust peak")
+        if np.isfinite(iae_f) and not iae < iae_f:
+            row_miss.append("gust IAE")
+        if pert.startswith("noise") or pert == "vehicle=realistic":
+            if eff > 3:
+                row_miss.append("effort > 3x PID")
+            if smo > 3:
+                row_miss.append("smoothness > 3x PID")
+        if row_miss:
+            misses.append((pert, row_miss))
+        print(f"| `{pert}` | {c['hover']}/{c['gust']}/{c['tilted']}/{c['turbulence']} ({pid_turb}) | {peak:.3f} vs {peak_f:.3f} "
+              f"| {iae:.3f} vs {iae_f:.3f} | {eff:.2f} | {smo:.2f} |")
+    print()
+    print("misses:", "none" if not misses else "; ".join(f"{p}: {', '.join(m)}" for p, m in misses))
+
+
+if __name__ == "__main__":
+    main()
