@@ -33,7 +33,7 @@ def train_command(config: dict) -> str:
     parts = ["quadhover train"]
     for key in _COMMAND_FIELDS:
         value = config.get(key)
-        if key in _DEFAULTS and value == _DEFAULTS[key]:
+        if value is None or (key in _DEFAULTS and value == _DEFAULTS[key]):  # absent from older runs: the default
             continue
         parts.append(f"--{key.replace('_', '-')} {value}")
     return " ".join(parts + ["--no-progress-bar"])
@@ -54,6 +54,7 @@ def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: 
     model, normaliser = dest / model_name, dest / "vecnormalize.pkl"
     for src, dst in ((run / "best_model.zip", model), (run / "best_vecnormalize.pkl", normaliser)):
         atomic_write(dst, lambda tmp, src=src: shutil.copyfile(src, tmp))
+        dst.chmod(0o644)  # package data: readable by every user
     versions = {}
     for lib in _LIBRARIES:
         try:
@@ -80,6 +81,7 @@ def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: 
         "note": note,
     }
     atomic_write_text(dest / "PROVENANCE.json", json.dumps(prov, indent=2) + "\n")
+    (dest / "PROVENANCE.json").chmod(0o644)
     return prov
 
 

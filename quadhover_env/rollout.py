@@ -23,9 +23,11 @@ def rollout(
     """Fly ``policy`` (SB3 ``predict`` protocol, called on the (E, obs) batch) on E seeded episodes.
 
     ``max_steps`` cuts the episodes short (default: the scenario's duration). ``env_kwargs``
-    (``vehicle``, ``randomize``, ``action_history``) go to the vector env. The trajectory holds the
-    true states and the actual rotor speeds, whatever the policy measured.
+    (``vehicle``, ``randomize``, ``action_history``) go to the vector env, on top of the policy's own
+    ``env_kwargs`` (the options it must be flown with, e.g. its ``action_history``). The trajectory
+    holds the true states and the actual rotor speeds, whatever the policy measured.
     """
+    env_kwargs = {**getattr(policy, "env_kwargs", {}), **env_kwargs}
     scenario = get_scenario(scenario)
     seeds = [int(s) for s in seeds]
     if not seeds:
