@@ -173,9 +173,10 @@ def integrate(state, command, motor, wind, prm, dt, substeps):
 
 
 @_jit
-def _command_row(i, action, prm, hover_action, steps, delay, line, command, last):
+def _command_row(i, action, prm, hover_action, steps, delay, line, command, last, track):
     """Clip vehicle i's action, map it to rotor speeds, pass them through its delay line; returns
-    the effort sum_j (a_j - a_hover)^2 and the change sum_j (a_j - last_j)^2 (``last`` <- a)."""
+    the effort sum_j (a_j - a_hover)^2 and, if ``track``, the change sum_j (a_j - last_j)^2
+    (``last`` <- a; untouched and 0 otherwise)."""
     length = line.shape[1]
     e = 0.0
     change = 0.0
@@ -184,8 +185,9 @@ def _command_row(i, action, prm, hover_action, steps, delay, line, command, last
         a = min(max(action[i, j], -1.0), 1.0)
         c = _action_to_omega(a, prm[i, P.OMEGA_MAX])
         e += (a - hover_action[i]) ** 2
-        change += (a - last[i, j]) ** 2
-        last[i, j] = a
+        if track:
+            change += (a - last[i, j]) ** 2
+            last[i, j] = a
         if length > 1:  # ring buffer: slot k % L takes this command, the one of step k - delay comes out
             line[i, k % length, j] = c
             c = line[i, (k - delay[i] + length) % length, j]
@@ -221,7 +223,8 @@ def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_ac
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
     noise = np.empty(12)
     for i in range(lo, hi):
-        effort, change = _command_row(i, action, prm, hover_action, steps, delay, line, command, last)
+        effort, change = _command_row(i, action, prm, hover_action, steps, delay, line, command, last,
+                                      w_change != 0.0)
         impact = _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp)
         _observe_row(i, state, target, obs)
         o = obs[i]

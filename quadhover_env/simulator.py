@@ -108,8 +108,7 @@ class HoverSimulator:
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
-        self.last_action = np.zeros((n, N_ACTION))
-        """The previous clipped action of each copy (the reward's ``action_rate_penalty`` term)."""
+        self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (kept only with action_rate_penalty)
 
         self.state = np.zeros((n, N_STATE))
         self.target = np.tile(np.asarray(scenario.target, dtype=np.float64), (n, 1))
@@ -207,7 +206,7 @@ class HoverSimulator:
         self.line[index] = speed[:, None, None]
         initial = omega_to_action(speed, self.prm[index, P.OMEGA_MAX])
         self.history[index] = initial[:, None, None]
-        self.last_action[index] = initial[:, None]
+        self._last_action[index] = initial[:, None]
         self.steps[index] = 0
         self.wind[index] = 0.0
         kernel.observe_measured(index, self.state, self.target, self.obs, self.sensing, self.sensor, self.bias,
@@ -219,7 +218,7 @@ class HoverSimulator:
         args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
                 self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-                self.last_action, self.action_rate_penalty, self.effort_penalty)
+                self._last_action, self.action_rate_penalty, self.effort_penalty)
         if self.chunks > 1:
             kernel.step_parallel(self.chunks, *args)
         else:
