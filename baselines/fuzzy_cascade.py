@@ -38,6 +38,7 @@ from quadhover_env.spaces import O
 from .fuzzy.cascade import position_controller
 from .fuzzy.paper import paper_altitude_controller, paper_attitude_controller
 from .fuzzy_policy import euler_rates
+from . import reference
 from .mixer import mix_to_action
 from .policy import check_observation
 
@@ -76,20 +77,9 @@ class FuzzyCascadePolicy:
         """SB3-style: ``(actions, state)``; actions (4,) or (N, 4) float32 in [-1, 1]."""
         obs = check_observation(observation)
         b = obs.reshape(-1, obs.shape[-1])
-        n = b.shape[0]
         error = b[:, O.EZ]
-        if state is None:
-            integral, d, d_rate = np.zeros(n), error.copy(), np.zeros(n)
-        else:
-            memory = np.array(state, dtype=np.float64).reshape(n, 3)
-            integral, d, d_rate = memory[:, 0], memory[:, 1], memory[:, 2]
-            if episode_start is not None:
-                start = np.asarray(episode_start, dtype=bool).reshape(n)
-                integral, d, d_rate = np.where(start, 0.0, integral), np.where(start, error, d), np.where(start, 0.0, d_rate)
-        w = REFERENCE_BANDWIDTH
-        d_acc = -w * w * d - 2.0 * w * d_rate
-        d_rate = d_rate + d_acc * DT
-        d = d + d_rate * DT
+        integral, d, d_rate = reference.start_or_resume(state, episode_start, error)
+        d, d_rate, _ = reference.advance(d, d_rate, REFERENCE_BANDWIDTH, DT)
         track = error - d
         if self.integral:
             integral = np.clip(integral + INTEGRAL_GAIN * track * DT, -INTEGRAL_LIMIT, INTEGRAL_LIMIT)

@@ -43,6 +43,7 @@ from quadhover_env.params import QuadParams
 from quadhover_env.scenarios import DT
 from quadhover_env.spaces import O
 
+from . import reference
 from .mixer import mix_to_action
 from .policy import check_observation
 
@@ -89,24 +90,11 @@ class PIDHoverPolicy:
         """SB3-style: ``(actions, integrator)``; actions (4,) or (N, 4) float32 in [-1, 1]."""
         obs = check_observation(observation)
         batch = obs.reshape(-1, obs.shape[-1])
-        n = batch.shape[0]
         prm = self.params
         error = batch[:, O.EZ]  # = h_target - h (NED z error)
         climb = -batch[:, O.VZ]
-        if state is None:
-            integral, d, d_rate = np.zeros(n), error.astype(np.float64), np.zeros(n)
-        else:
-            memory = np.array(state, dtype=np.float64).reshape(n, 3)
-            integral, d, d_rate = memory[:, 0], memory[:, 1], memory[:, 2]
-            if episode_start is not None:
-                start = np.asarray(episode_start, dtype=bool).reshape(n)
-                integral = np.where(start, 0.0, integral)
-                d = np.where(start, error, d)
-                d_rate = np.where(start, 0.0, d_rate)
-        w = self.bandwidth
-        d_acc = -w * w * d - 2.0 * w * d_rate  # the reference offset, semi-implicit Euler (w DT << 1)
-        d_rate = d_rate + d_acc * DT
-        d = d + d_rate * DT
+        integral, d, d_rate = reference.start_or_resume(state, episode_start, error)
+        d, d_rate, d_acc = reference.advance(d, d_rate, self.bandwidth, DT)
         track = error - d
         track_rate = -climb - d_rate
         a_cmd = self.kp * track + self.ki * integral + self.kd * track_rate - d_acc
