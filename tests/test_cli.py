@@ -39,6 +39,19 @@ def test_compare_smoke(tmp_path):
     assert (out / "altitude_gust.png").exists() and (out / "metrics.png").exists()
 
 
+def test_cli_flies_the_new_policies_by_name(tmp_path):
+    """pretrained-robust (with its action history) and fuzzy-cascade, side by side, from the CLI."""
+    out = tmp_path / "new"
+    r = quadhover("compare", "--policies", "pretrained-robust", "fuzzy-cascade", "--scenarios", "turbulence",
+                  "--episodes", "2", "--bootstrap", "50", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert all(summary["turbulence"]["crashed"][p][0] == 0 for p in ("pretrained-robust", "fuzzy-cascade"))
+    r = quadhover("evaluate", "--policy", "pretrained-robust", "--vehicle", "realistic", "--scenario", "tilted",
+                  "--episodes", "1", "--out", str(tmp_path / "ev"))
+    assert r.returncode == 0, r.stderr
+
+
 def test_reproduce_smoke(tmp_path):
     out = tmp_path / "rep"
     r = quadhover("reproduce", "--out", str(out))
