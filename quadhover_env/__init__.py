@@ -14,7 +14,11 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from . import wind
+from . import jit_cache
+
+jit_cache.invalidate_stale_caches(jit_cache.package_roots())  # before anything is compiled
+
+from . import wind  # noqa: E402
 from .params import QuadParams
 from .randomization import RANDOMIZATIONS, Randomization, Range, get_randomization
 from .scenarios import SCENARIOS, Scenario, get_scenario

@@ -35,9 +35,11 @@ linear and angular velocity zeroed (it rests; it cannot sink). The downward spee
 contact is the impact speed; above ``IMPACT_SPEED_LIMIT`` the episode ends ("ground_impact").
 A vehicle resting with thrust below weight therefore stays exactly where it is.
 
-Cache: numba's on-disk cache keys each function on its own file's timestamp only. After editing
-``dynamics.py``, ``spaces.py`` or ``reward.py``, touch this file (or delete ``__pycache__/*.nb[ic]``)
-so the kernels that inline them are recompiled. A fresh install has no cache.
+Cache: numba's on-disk cache keys each function on its own file's timestamp only, so on its own it
+would keep serving a kernel that inlines an edited ``dynamics.py``, ``spaces.py`` or ``reward.py``.
+:mod:`quadhover_env.jit_cache` keys it on every source instead: importing ``quadhover_env`` drops
+cached kernels built from other sources (``tests/test_jit_cache.py`` edits a reward weight and
+checks the next process flies it).
 """
 
 from __future__ import annotations
