@@ -74,8 +74,8 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
         kwargs: dict[str, Any] = dict(default=argparse.SUPPRESS, help=help_text, dest=f.name)
         if hint is bool:
             kwargs["action"] = argparse.BooleanOptionalAction
-        elif typing.get_origin(hint) is tuple:
-            kwargs.update(nargs="+", type=_scalar_type(typing.get_args(hint)[0]), metavar="N")
+        elif typing.get_origin(hint) is tuple:  # several values: "a b", "a,b" or both
+            kwargs.update(nargs="+", type=_comma_list(_scalar_type(typing.get_args(hint)[0])), metavar="N")
         else:
             kwargs["type"] = _scalar_type(hint)
             if "choices" in f.metadata:
@@ -89,9 +89,20 @@ def _scalar_type(hint) -> Callable[[str], Any]:
     return {int: _int, float: float, str: str}[hint]
 
 
+def _comma_list(scalar: Callable[[str], Any]) -> Callable[[str], list]:
+    """One command-line token of a list option: comma-separated values (as ``--help`` shows defaults)."""
+    def parse(text: str) -> list:
+        parts = [p.strip() for p in text.split(",")]
+        if any(not p for p in parts):
+            raise argparse.ArgumentTypeError(f"empty item in {text!r}")
+        return [scalar(p) for p in parts]
+
+    return parse
+
+
 def config_from_args(cls: type, given: dict[str, Any], base: Any = None) -> Any:
     """``base`` (default ``cls()``) with the options in ``given`` replacing its fields."""
-    values = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
+    values = {k: tuple(x for token in v for x in token) if isinstance(v, list) else v for k, v in given.items()}
     return dataclasses.replace(base if base is not None else cls(), **values)
 
 
@@ -176,7 +187,10 @@ SUBCOMMANDS: dict[str, Subcommand] = {
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from quadhover_env import __version__
+
     parser = _OneLineParser(prog="quadhover", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--version", action="version", version=f"quadhover {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="{" + ",".join(SUBCOMMANDS) + "}")
     for name, command in SUBCOMMANDS.items():
         doc = (command.config.__doc__ or "").strip()

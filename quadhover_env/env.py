@@ -10,7 +10,7 @@ from gymnasium import spaces as gym_spaces
 
 from .params import QuadParams
 from .randomization import Randomization
-from .scenarios import Scenario, get_scenario
+from .scenarios import DT, Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
 from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
 from .reward import W_EFFORT
@@ -118,7 +118,7 @@ class QuadHoverEnv(gym.Env):
     * v0: initial release.
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": round(1.0 / DT)}  # 100: videos play in real time
 
     def __init__(
         self,

@@ -93,3 +93,24 @@ def test_unwritable_out_is_a_one_line_error(tmp_path):
     blocker.write_text("x")
     r = quadhover("evaluate", "--policy", "lqr", "--scenario", "tilted", "--episodes", "1", "--out", str(blocker / "sub"))
     assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_version_and_comma_separated_lists(tmp_path):
+    from quadhover_env import __version__
+
+    r = quadhover("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"quadhover {__version__}"
+    out = tmp_path / "c"
+    r = quadhover("compare", "--policies", "pid,lqr", "fuzzy", "--scenarios", "tilted", "--episodes", "1",
+                  "--bootstrap", "50", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "config.json").read_text())["policies"] == ["pid", "lqr", "fuzzy"]
+    r = quadhover("compare", "--policies", "pid,,lqr", "--out", str(tmp_path / "d"))
+    assert r.returncode == 2 and "empty item" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_render_fps_is_the_control_rate():
+    from quadhover_env.env import QuadHoverEnv
+    from quadhover_env.scenarios import DT
+
+    assert QuadHoverEnv.metadata["render_fps"] == 100 == round(1 / DT)
