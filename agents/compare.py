@@ -20,7 +20,7 @@ from .atomic import atomic_write_json, atomic_write_text
 from .config import parse_vehicle
 from .errors import UserError
 from .evaluate import evaluate_policy, rows_to_csv, scorecard_rows, seeds_for
-from .policies import BUILTIN, make_policy
+from .policies import check_policy_name, make_policy
 from .stats import stratified_iqm_ci
 
 DEFAULT_POLICIES = ("pretrained", "pretrained-robust", "fuzzy", "fuzzy-tuned", "fuzzy-cascade", "pid", "lqr")
@@ -108,8 +108,7 @@ def run(cfg: CompareConfig) -> dict:
         if scen not in SCENARIOS:
             raise UserError(f"unknown scenario {scen!r}; valid: {', '.join(SCENARIOS)}")
     for pol in cfg.policies:
-        if pol not in BUILTIN and not pol.endswith(".zip"):
-            raise UserError(f"unknown policy {pol!r}; valid: {', '.join(BUILTIN)}, or a path to a model .zip")
+        check_policy_name(pol)
     if cfg.bootstrap < 1:
         raise UserError(f"--bootstrap must be >= 1, got {cfg.bootstrap}")
     seeds = seeds_for(cfg.episodes, cfg.seed)

@@ -153,11 +153,16 @@ def _trained_env_kwargs(model_path: Path) -> dict:
     return {}
 
 
+def check_policy_name(name: str) -> None:
+    """UserError naming the valid choices unless ``name`` is built in or a model .zip path."""
+    if name not in BUILTIN and not name.endswith(".zip"):
+        raise UserError(f"unknown policy {name!r}; valid: {', '.join(BUILTIN)}, or a path to a model .zip")
+
+
 def make_policy(name: str, params: QuadParams | None = None):
     """A ``predict`` policy from a built-in name or a path to a model .zip."""
     params = params if params is not None else QuadParams()
+    check_policy_name(name)
     if name in BUILTIN:
         return BUILTIN[name](params)
-    if name.endswith(".zip") or Path(name).suffix == ".zip":
-        return load_sb3_policy(name)
-    raise UserError(f"unknown policy {name!r}; valid: {', '.join(BUILTIN)}, or a path to a model .zip")
+    return load_sb3_policy(name)

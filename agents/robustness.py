@@ -36,7 +36,7 @@ from .config import parse_vehicle
 from .errors import UserError
 from .evaluate import rows_to_csv, seeds_for
 from .perturbations import DEFAULT_GRID, Perturbation, parse_perturbation
-from .policies import BUILTIN, make_policy
+from .policies import check_policy_name, make_policy
 from .stats import stratified_iqm_ci
 
 DEFAULT_POLICIES = ("pretrained", "pretrained-robust", "fuzzy", "fuzzy-tuned", "fuzzy-cascade", "pid", "lqr")
@@ -79,8 +79,7 @@ def _validate(cfg: RobustnessConfig) -> tuple[list[Perturbation], list[str]]:
     if len(set(cfg.scenarios)) != len(cfg.scenarios) or len(set(cfg.policies)) != len(cfg.policies):
         raise UserError("a scenario or policy is listed twice")
     for pol in cfg.policies:
-        if pol not in BUILTIN and not pol.endswith(".zip"):
-            raise UserError(f"unknown policy {pol!r}; valid: {', '.join(BUILTIN)}, or a path to a model .zip")
+        check_policy_name(pol)
     try:
         parse_vehicle(cfg.vehicle)
         grid = [parse_perturbation(s) for s in cfg.grid]
