@@ -1,7 +1,7 @@
 """Interquartile mean with a 95 % stratified percentile-bootstrap interval (rliable's recipe, by scipy).
 
-IQM: the mean of the middle 50 % of the values (``scipy.stats.trim_mean(x, 0.25)``), robust to a
-few outlying episodes. The interval is ``scipy.stats.bootstrap`` with ``method="percentile"``: with
+IQM: the mean of the middle 50 % of the values, exactly ``scipy.stats.trim_mean(x, 0.25)`` (rliable's
+definition: ``int(n / 4)`` values cut from each end), robust to a few outlying episodes. The interval is ``scipy.stats.bootstrap`` with ``method="percentile"``: with
 several samples (strata: scenarios) scipy resamples each one independently, with replacement and
 at its own size, which is rliable's stratified bootstrap; with one stratum it is the plain
 percentile bootstrap. ``n_boot`` resamples, the 2.5 and 97.5 percentiles of the resampled IQMs.
@@ -18,19 +18,14 @@ import numpy as np
 
 
 def iqm(values: np.ndarray, axis: int = -1) -> np.ndarray:
-    """Interquartile mean along ``axis`` (sorted; the middle half, fractional ends weighted)."""
-    x = np.sort(np.asarray(values, dtype=np.float64), axis=axis)
-    n = x.shape[axis]
-    # weights of a 25 %-trimmed mean with fractional trimming, as rliable / scipy do for n % 4 == 0
-    lo, hi = 0.25 * n, 0.75 * n
-    edges = np.arange(n + 1)
-    weights = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
-    weights /= weights.sum()
-    shape = [1] * x.ndim
-    shape[axis] = n
-    w = weights.reshape(shape)
-    with np.errstate(invalid="ignore"):
-        return np.where(w > 0, x * w, 0.0).sum(axis=axis)
+    """Interquartile mean along ``axis``: ``scipy.stats.trim_mean(values, 0.25, axis)``, rliable's definition.
+
+    The sorted values lose ``int(0.25 n)`` from each end (whole values, no fractional weights) and the rest
+    are averaged; with inf values the result is inf only if one survives the cut.
+    """
+    from scipy import stats
+
+    return stats.trim_mean(np.asarray(values, dtype=np.float64), 0.25, axis=axis)
 
 
 def stratified_iqm_ci(strata: Sequence[np.ndarray], n_boot: int = 2000, seed: int = 0, level: float = 0.95):

@@ -7,7 +7,6 @@ import json
 
 import numpy as np
 import pytest
-from scipy.stats import trim_mean
 
 from agents.compare import CompareConfig
 from agents.compare import run as run_compare
@@ -18,17 +17,6 @@ from agents.policies import load_sb3_policy, make_policy
 from agents.stats import iqm, stratified_iqm_ci
 from quadhover_env.rollout import rollout
 from quadhover_env.state import S
-
-
-@pytest.mark.parametrize("n", [4, 8, 20, 100])
-def test_iqm_matches_scipy_trim_mean(n):
-    x = np.random.default_rng(n).normal(size=n)
-    assert iqm(x) == pytest.approx(trim_mean(x, 0.25), rel=1e-12)
-
-
-def test_iqm_fractional_trimming_is_between_neighbours():
-    x = np.arange(10.0)  # middle half is x[2.5:7.5]: weights 0.5, 1, 1, 1, 1, 0.5 on 2..7
-    assert iqm(x) == pytest.approx((0.5 * 2 + 3 + 4 + 5 + 6 + 0.5 * 7) / 5)
 
 
 def test_bootstrap_interval_contains_iqm_and_shrinks_with_more_data():
