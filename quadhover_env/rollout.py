@@ -72,6 +72,6 @@ def rollout(
         termination=termination.astype(str),
         target=sim.target.copy(),
         hover_omega=float(hover[0]) if np.all(hover == hover[0]) else hover,
-        gust_window=scenario.disturbance_window,
+        gust_window=scenario.gust_window,
         actions=applied[:, :last],
     )

@@ -24,7 +24,7 @@ import numpy as np
 from .params import QuadParams
 from .state import N_STATE, S
 from .vehicle import Vehicle, get_vehicle
-from .wind import DrydenTurbulence, NoWind, OneMinusCosineGust, StepGust, WindModel
+from .wind import DrydenTurbulence, NoWind, OneMinusCosineGust, StepGust, WindModel, gust_window
 
 DT = 0.01
 """Control period, s (100 Hz)."""
@@ -56,7 +56,8 @@ class Scenario:
     param_overrides: tuple[tuple[str, float], ...] = ()
     """(field, value) pairs replacing :class:`QuadParams` fields for this scenario."""
     disturbance_window: tuple[float, float] | None = None
-    """(start, end) of the discrete disturbance for the scorecard's gust metrics, s."""
+    """(start, end) of the discrete disturbance for the scorecard's gust metrics, s; None (default) takes it
+    from ``wind`` (see :attr:`gust_window`). Set it only for a disturbance the wind model does not describe."""
     vehicle: str | Vehicle | None = None
     """The vehicle flown (a name of ``VEHICLES`` or a :class:`~quadhover_env.vehicle.Vehicle`); None leaves
     the choice to the env (its ``vehicle=`` argument, default ``"ideal"``). An env's ``vehicle=`` wins."""
@@ -87,6 +88,12 @@ class Scenario:
     def max_episode_steps(self) -> int:
         """duration / 0.01 s."""
         return int(round(self.duration / DT))
+
+    @property
+    def gust_window(self) -> tuple[float, float] | None:
+        """(start, end) of the gust the scorecard measures, s: ``disturbance_window`` if set, else the window
+        of the wind that blows (:func:`~quadhover_env.wind.gust_window`; None for winds without a gust)."""
+        return self.disturbance_window if self.disturbance_window is not None else gust_window(self.wind)
 
     @property
     def airborne(self) -> bool:
@@ -124,15 +131,12 @@ class Scenario:
         return x
 
 
-_PAPER_GUST = StepGust()
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
         Scenario("hover", duration=20.0),
-        Scenario("gust", duration=30.0, wind=_PAPER_GUST,
-                 disturbance_window=_PAPER_GUST.window),
-        Scenario("cosine_gust", duration=30.0, wind=OneMinusCosineGust(random_heading=True),
-                 disturbance_window=OneMinusCosineGust().window),
+        Scenario("gust", duration=30.0, wind=StepGust()),  # the gust windows come from the wind (gust_window)
+        Scenario("cosine_gust", duration=30.0, wind=OneMinusCosineGust(random_heading=True)),
         Scenario("turbulence", duration=30.0, wind=DrydenTurbulence("moderate")),
         Scenario("tilted", duration=10.0, start_position=PAPER_TARGET, start_tilt=0.3),
     )

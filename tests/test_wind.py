@@ -350,3 +350,48 @@ def test_public_names():
         assert name in W.__all__
     for model in (NoWind(), StepGust(), OneMinusCosineGust(), DrydenTurbulence(), StepGust() + NoWind()):
         assert isinstance(model, W.WindModel) and isinstance(model.process(1, DT), W.WindProcess)
+
+
+# ---- the scorecard's gust window comes from the wind that blows ------------------------------------
+def test_gust_window_of_models_and_sums():
+    from quadhover_env.wind import gust_window
+
+    step, cosine = StepGust(start=2.0, duration=1.0), OneMinusCosineGust(start=1.0, length=5.0)
+    assert gust_window(NoWind()) is None and gust_window(DrydenTurbulence()) is None
+    assert gust_window(step) == (2.0, 3.0) and gust_window(cosine) == (1.0, 3.0)
+    assert gust_window(step + DrydenTurbulence() + cosine) == (1.0, 3.0)  # hull of the gusts' windows
+
+
+@pytest.mark.parametrize("name", ["gust", "cosine_gust"])
+def test_builtin_scenario_window_is_where_its_recorded_wind_blows(name):
+    from quadhover_env.rollout import rollout
+    from quadhover_env.scenarios import get_scenario
+    from baselines import PIDHoverPolicy
+
+    traj = rollout(PIDHoverPolicy(), get_scenario(name), seeds=[3, 4], max_steps=2000)
+    t = np.arange(traj.wind.shape[1]) * traj.dt
+    blowing = np.linalg.norm(traj.wind, axis=-1).max(axis=0) > 0.0
+    start, end = traj.gust_window
+    assert blowing.any() and start <= t[blowing].min() and t[blowing].max() <= end
+    assert t[blowing].min() - start < 0.02 and end - t[blowing].max() < 0.02
+
+
+def test_a_replaced_gust_moves_the_scorecard_window():
+    # the scenario's window used to be a copy taken from another gust instance: replacing the wind kept the
+    # old (15 s, 19 s) window while the new gust blew over (5 s, 7 s)
+    import dataclasses
+
+    from quadhover_env.rollout import rollout
+    from quadhover_env.scenarios import get_scenario
+    from baselines import PIDHoverPolicy
+
+    gust = OneMinusCosineGust(amplitude=2.0, length=5.0, start=5.0, random_heading=True)
+    scenario = dataclasses.replace(get_scenario("cosine_gust"), wind=gust)
+    assert scenario.gust_window == gust.window == (5.0, 7.0)
+    traj = rollout(PIDHoverPolicy(), scenario, seeds=[0, 1], max_steps=800)
+    t = np.arange(traj.wind.shape[1]) * traj.dt
+    blowing = np.linalg.norm(traj.wind, axis=-1).max(axis=0) > 0.0
+    assert traj.gust_window == (5.0, 7.0)
+    assert 5.0 <= t[blowing].min() < 5.02 and 6.98 < t[blowing].max() <= 7.0
+    headings = np.arctan2(traj.wind[:, 600, 1], traj.wind[:, 600, 0])
+    assert headings[0] != headings[1]  # random heading per seed, one window for both
