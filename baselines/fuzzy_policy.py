@@ -24,7 +24,7 @@ Implementation: :meth:`FuzzyHoverPolicy.predict` checks the observation
 (:func:`baselines.policy.check_observation`) and then makes one compiled (numba) call,
 :func:`_hover_law`, that runs the whole law for every sample: the Euler-rate map
 (``rigid_body_rates`` compiled, as :mod:`quadhover_env.kernel` does), the four Mamdani inferences
-(:func:`baselines.fuzzy.engine.infer_one`, the engine's only inference code), the mixer
+(:func:`baselines.fuzzy.inference.infer_one`, the engine's only inference code), the mixer
 (:data:`baselines.mixer.MIX`) and :func:`quadhover_env.spaces.omega_to_action`, single-threaded
 (the same instructions per sample at any batch size). A decision takes ~10 microseconds, mostly
 the Python-side checks; a batch of 10,000 about 10 ms (``benchmarks/bench_fuzzy.py``).
@@ -54,9 +54,10 @@ from quadhover_env.params import QuadParams
 from quadhover_env.spaces import N_ACTION, O, omega_to_action
 from quadhover_env.state import S
 
-from .fuzzy.engine import MamdaniController, infer_one, workspace
+from .fuzzy.inference import infer_one, workspace
+from .fuzzy.model import MamdaniController
 from .fuzzy.paper import paper_altitude_controller, paper_attitude_controller
-from .fuzzy.tuning import PAPER_SCALES, TUNED_SCALES, FuzzyScales
+from .fuzzy.scales import PAPER_SCALES, TUNED_SCALES, FuzzyScales
 from .mixer import MIX
 from .policy import check_observation
 
@@ -180,7 +181,6 @@ class FuzzyHoverPolicy:
 
     @scales.setter
     def scales(self, scales: FuzzyScales) -> None:
-        # duck-typed: under ``python -m baselines.fuzzy.tuning`` the class is ``__main__.FuzzyScales``
         try:
             values = [np.asarray(getattr(scales, name), dtype=np.float64) for name in SCALE_FIELDS]
         except AttributeError:

@@ -1,6 +1,7 @@
-"""Mamdani fuzzy control: a generic engine (:mod:`.engine`) and the paper's controllers as data (:mod:`.paper`)."""
+"""Mamdani fuzzy control: a generic engine (data model :mod:`.model`, inference :mod:`.inference`) and the paper's controllers as data (:mod:`.paper`)."""
 
-from .engine import FuzzyVariable, MamdaniController, RuleTable, triangular
+from .inference import triangular
+from .model import FuzzyVariable, MamdaniController, RuleTable
 from .paper import (
     FIG8_ALTITUDE_RULES,
     FIG12_ATTITUDE_RULES,

@@ -22,7 +22,7 @@ its Fig 8): ahead of the target and not moving back -> accelerate back, and so o
 
 from __future__ import annotations
 
-from .engine import MamdaniController, RuleTable
+from .model import MamdaniController, RuleTable
 from .paper import three_terms
 
 __all__ = ["POSITION_RULES", "POSITION_UNIVERSES", "position_controller"]

@@ -56,7 +56,7 @@ below 1 has a centroid nearer the centre). See :mod:`baselines.fuzzy.tuning`.
 
 from __future__ import annotations
 
-from .engine import FuzzyVariable, MamdaniController, RuleTable
+from .model import FuzzyVariable, MamdaniController, RuleTable
 
 __all__ = [
     "FIG8_ALTITUDE_RULES",

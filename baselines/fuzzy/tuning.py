@@ -5,8 +5,8 @@ rescales the universes: a controller with universes scaled by ``(s_e, s_r, s_o)`
 ``s_o * F(e / s_e, r / s_r)`` with ``F`` the paper's controller (clipping, memberships and the
 centroid all scale linearly), so N candidate scalings fly as one batch of the vector env.
 
-Search (``python -m baselines.fuzzy.tuning``, about a minute): a grid over the three altitude scale
-factors (:data:`DEFAULT_GRID`), every candidate flown through the ``hover`` scenario (take-off from
+Search (``python -m baselines.fuzzy.tuning [--gust-speed M_S]``, about a minute): a grid over the
+three altitude scale factors (:data:`DEFAULT_GRID`), every candidate flown through the ``hover`` scenario (take-off from
 the ground to 1 m) and the ``gust`` scenario (the paper's vertical gust at 15 s for 3 s) as one
 batch of the vector env, and scored with :mod:`quadhover_env.scoring`. A candidate is admissible if
 it crashes in neither scenario, rises (10-90 %) within the paper's 1.607 s, overshoots by at most
@@ -28,9 +28,15 @@ climb speed and hence the rise time.
 Result (:data:`TUNED_SCALES`): error x0.05, rate x0.55, output x20. The smallest output scale that
 is admissible anywhere on the grid is 20 (x15 overshoots 0.11 %); at it the rate scale 0.5-0.55 is
 the band that rises in time without overshooting, and the error scale sits at the grid's lower
-edge, where shrinking it further changes the settling time by ~0.1 s. The gust part of the score
-uses the ``gust`` scenario's StepGust as configured when the search ran (6 m/s); the winner
-recovers within the 2 % band at every gust speed from 2 to 6 m/s.
+edge, where shrinking it further changes the settling time by ~0.1 s.
+
+Which gust: the scales were chosen when the ``gust`` scenario's StepGust blew 6 m/s
+(:data:`ORIGINAL_GUST_SPEED`); it is now the calibrated 2.0 m/s. The full 504-point search selects the
+same scales with either gust (rerun 2026-12-15: ``python -m baselines.fuzzy.tuning`` and
+``python -m baselines.fuzzy.tuning --gust-speed 6`` both print ``best: FuzzyScales(altitude_error=0.05,
+altitude_rate=0.55, altitude_output=20.0, ...)`` and ``(same)``): the choice is set by the hover
+overshoot and rise time, and the winner recovers within the 2 % band at every gust speed from 2 to
+6 m/s. ``tests/test_fuzzy_tuning.py`` reruns both searches on a corner of the grid around the winner.
 
 The attitude universes stay at the paper's values: neither scenario excites the attitude loop (the
 vehicle takes off level and the gust is vertical), so the hover score carries no information to
@@ -39,59 +45,30 @@ tune them on.
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import itertools
-from dataclasses import dataclass, fields
+import math
+import sys
+from dataclasses import fields
 
 import numpy as np
 
-__all__ = ["FuzzyScales", "PAPER_SCALES", "TUNED_SCALES", "DEFAULT_GRID", "evaluate_scales", "tune"]
+from quadhover_env.rollout import rollout
+from quadhover_env.scenarios import Scenario, get_scenario
+from quadhover_env.scoring import score
+
+from ..fuzzy_policy import FuzzyHoverPolicy
+from .scales import PAPER_SCALES, TUNED_SCALES, FuzzyScales
+
+__all__ = ["FuzzyScales", "PAPER_SCALES", "TUNED_SCALES", "DEFAULT_GRID", "ORIGINAL_GUST_SPEED", "gust_scenario",
+           "evaluate_scales", "tune"]
 
 PAPER_RISE_TIME = 1.607
 """The paper's rise time (section 4), s."""
 MAX_OVERSHOOT = 0.1
 """Admissible overshoot, % of the step (0.1 % = 1 mm on the 1 m step)."""
 
-
-@dataclass(frozen=True)
-class FuzzyScales:
-    """Multipliers of the paper's universe widths (1 = the paper). May hold (N,) arrays for a batch."""
-
-    altitude_error: float = 1.0
-    """Altitude error universe = [-1, 1] m times this."""
-    altitude_rate: float = 1.0
-    """Altitude rate universe = [-1, 1] m/s times this."""
-    altitude_output: float = 1.0
-    """Collective output universe = [-1000, 1000] rad/s times this."""
-    attitude_error: float = 1.0
-    """Angle error universe = [-0.3, 0.3] rad times this."""
-    attitude_rate: float = 1.0
-    """Angle rate universe = [-1, 1] rad/s times this."""
-    attitude_output: float = 1.0
-    """Differential output universe = [-1000, 1000] rad/s times this."""
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = np.asarray(getattr(self, f.name), dtype=np.float64)
-            if not np.all(np.isfinite(value) & (value > 0)):
-                raise ValueError(f"FuzzyScales.{f.name} must be finite and > 0, got {getattr(self, f.name)!r}")
-
-    @property
-    def altitude(self) -> tuple:
-        """(error, rate, output) scale factors of the altitude controller."""
-        return (self.altitude_error, self.altitude_rate, self.altitude_output)
-
-    @property
-    def attitude(self) -> tuple:
-        """(error, rate, output) scale factors of the attitude controller."""
-        return (self.attitude_error, self.attitude_rate, self.attitude_output)
-
-
-PAPER_SCALES = FuzzyScales()
-
-TUNED_SCALES = FuzzyScales(altitude_error=0.05, altitude_rate=0.55, altitude_output=20.0)
-"""Result of :func:`tune` with :data:`DEFAULT_GRID` (re-run ``python -m baselines.fuzzy.tuning``):
-altitude error [-0.05, 0.05] m, rate [-0.55, 0.55] m/s, output [-20000, 20000] rad/s (clipped by
-the motors); attitude as in the paper. Hover: rise 1.474 s, overshoot 0.095 %, settling 1.810 s."""
 
 DEFAULT_GRID = {
     "altitude_error": (0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0),
@@ -101,26 +78,39 @@ DEFAULT_GRID = {
 """Candidate altitude scale factors (7 x 8 x 9 = 504 candidates)."""
 
 
-def evaluate_scales(scales: FuzzyScales, scenario: str = "hover") -> dict[str, np.ndarray]:
+ORIGINAL_GUST_SPEED = 6.0
+"""Speed of the ``gust`` scenario's StepGust when the search chose :data:`TUNED_SCALES`, m/s (it is now the
+calibrated 2.0 m/s). ``python -m baselines.fuzzy.tuning --gust-speed 6`` reruns that search."""
+
+
+def gust_scenario(speed: float | None = None) -> Scenario:
+    """The ``gust`` scenario, its StepGust at ``speed`` m/s if given (onset and length unchanged)."""
+    base = get_scenario("gust")
+    if speed is None:
+        return base
+    return dataclasses.replace(base, wind=dataclasses.replace(base.wind, speed=speed))
+
+
+def evaluate_scales(scales: FuzzyScales, scenario: str | Scenario = "hover") -> dict[str, np.ndarray]:
     """Scorecard (:func:`quadhover_env.scoring.score`) of the policy with ``scales`` (arrays: a batch)."""
-    from quadhover_env.rollout import rollout
-    from quadhover_env.scoring import score
-
-    from ..fuzzy_policy import FuzzyHoverPolicy
-
     n = int(np.broadcast(*(np.asarray(getattr(scales, f.name)) for f in fields(scales))).size)
     policy = FuzzyHoverPolicy.with_scales(scales)
     return score(rollout(policy, scenario, seeds=range(n)))
 
 
-def tune(grid: dict[str, tuple[float, ...]] | None = None, verbose: bool = False) -> tuple[FuzzyScales, list[dict]]:
-    """Grid search over altitude scale factors; returns the best scales and every candidate's row."""
+def tune(grid: dict[str, tuple[float, ...]] | None = None, gust_speed: float | None = None,
+         verbose: bool = False) -> tuple[FuzzyScales, list[dict]]:
+    """Grid search over altitude scale factors; returns the best scales and every candidate's row.
+
+    ``gust_speed``: the StepGust speed of the ``gust`` part, m/s; None (default) flies the ``gust``
+    scenario as shipped (2.0 m/s), :data:`ORIGINAL_GUST_SPEED` the search the shipped scales came from.
+    """
     grid = dict(DEFAULT_GRID if grid is None else grid)
     names = list(grid)
     combos = np.array(list(itertools.product(*(grid[k] for k in names))), dtype=np.float64)
     scales = FuzzyScales(**{k: combos[:, i] for i, k in enumerate(names)})
     hover = evaluate_scales(scales, "hover")
-    gust = evaluate_scales(scales, "gust")
+    gust = evaluate_scales(scales, gust_scenario(gust_speed))
     rows = []
     for i in range(len(combos)):
         row = {k: float(combos[i, j]) for j, k in enumerate(names)}
@@ -146,6 +136,21 @@ def tune(grid: dict[str, tuple[float, ...]] | None = None, verbose: bool = False
     return FuzzyScales(**{k: best[k] for k in names}), rows
 
 
-if __name__ == "__main__":
-    best, _ = tune(verbose=True)
+def main(argv: list[str] | None = None) -> int:
+    """``python -m baselines.fuzzy.tuning [--gust-speed M_S]``: run the search, print the winner and
+    whether it is the shipped TUNED_SCALES."""
+    parser = argparse.ArgumentParser(prog="python -m baselines.fuzzy.tuning", description=main.__doc__)
+    parser.add_argument("--gust-speed", type=float, default=None,
+                        help="speed of the gust scenario's StepGust, m/s (default: the scenario's, 2.0; "
+                             f"{ORIGINAL_GUST_SPEED:g} is the search that chose TUNED_SCALES)")
+    args = parser.parse_args(argv)
+    if args.gust_speed is not None and not (math.isfinite(args.gust_speed) and args.gust_speed >= 0):
+        parser.error(f"--gust-speed must be a finite number >= 0 m/s, got {args.gust_speed!r}")
+    best, _ = tune(gust_speed=args.gust_speed, verbose=True)
     print("best:", best)
+    print("shipped TUNED_SCALES:", TUNED_SCALES, "(same)" if best == TUNED_SCALES else "(DIFFERENT)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
