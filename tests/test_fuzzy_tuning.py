@@ -61,3 +61,15 @@ def test_scales_are_data_apart_from_the_search():
     import baselines.fuzzy_policy as policy
 
     assert policy.TUNED_SCALES is scales.TUNED_SCALES is TUNED_SCALES and FuzzyScales is scales.FuzzyScales
+
+
+def test_the_policy_does_not_import_the_search():
+    # fuzzy_policy used to import baselines.fuzzy.tuning, which imports fuzzy_policy back (a cycle)
+    import subprocess
+    import sys
+
+    code = ("import sys, baselines.fuzzy_policy, baselines.fuzzy_cascade; "
+            "print(sorted(m for m in sys.modules if m.startswith('baselines.fuzzy.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    loaded = eval(out)
+    assert "baselines.fuzzy.tuning" not in loaded and "baselines.fuzzy.scales" in loaded

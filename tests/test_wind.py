@@ -345,9 +345,11 @@ def test_bad_reset_arguments():
 
 
 def test_public_names():
+    # every name the single-file quadhover_env/wind.py exported is still importable from the package
     for name in ("WindModel", "WindProcess", "NoWind", "StepGust", "OneMinusCosineGust", "DrydenTurbulence",
-                 "SumWind", "make_wind"):
-        assert name in W.__all__
+                 "SumWind", "make_wind", "counter_normals", "van_loan", "FT", "KNOT", "W20_KNOTS"):
+        assert name in W.__all__ and getattr(W, name) is not None
+    assert all(hasattr(W, name) for name in W.__all__)
     for model in (NoWind(), StepGust(), OneMinusCosineGust(), DrydenTurbulence(), StepGust() + NoWind()):
         assert isinstance(model, W.WindModel) and isinstance(model.process(1, DT), W.WindProcess)
 
