@@ -1,4 +1,6 @@
-"""Mamdani fuzzy control: a generic engine (data model :mod:`.model`, inference :mod:`.inference`) and the paper's controllers as data (:mod:`.paper`)."""
+"""Mamdani fuzzy control: a generic engine (data model :mod:`.model`, compiled inference :mod:`.inference`)
+and the paper's controllers as data (:mod:`.paper`); universe scalings (:mod:`.scales`) and their search
+(:mod:`.tuning`)."""
 
 from .inference import triangular
 from .model import FuzzyVariable, MamdaniController, RuleTable

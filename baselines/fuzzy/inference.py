@@ -60,8 +60,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["TERM_COLUMNS", "triangular", "infer_one", "workspace", "evaluate_batch", "rule_strengths_batch",
-           "aggregated_batch"]
+__all__ = ["TERM_COLUMNS", "pack_terms", "triangular", "infer_one", "workspace", "evaluate_batch",
+           "rule_strengths_batch", "aggregated_batch"]
 
 TERM_COLUMNS = ("a", "b", "c", "inv_rise", "inv_fall")
 """Columns of a packed term row: the vertices, ``1 / (b - a)`` and ``1 / (c - b)`` (0 for a shoulder)."""
@@ -244,7 +244,7 @@ def aggregated_batch(y, alpha, terms, first, out):
             out[i, p] = _aggregated(y[i, p], alpha[i], terms, first, all_terms, all_terms.shape[0])[0]
 
 
-def _term_rows(terms) -> np.ndarray:
+def pack_terms(terms) -> np.ndarray:
     """Packed rows (:data:`TERM_COLUMNS`) of triangles ``(a, b, c)``."""
     rows = [(a, b, c, 1.0 / (b - a) if b > a else 0.0, 1.0 / (c - b) if c > b else 0.0) for a, b, c in terms]
     return np.asarray(rows, dtype=np.float64).reshape(len(rows), len(TERM_COLUMNS))
@@ -252,5 +252,5 @@ def _term_rows(terms) -> np.ndarray:
 
 def triangular(x, a: float, b: float, c: float) -> np.ndarray:
     """Membership of ``x`` in the triangle ``(a, b, c)``, ``a <= b <= c``; the semantics of ``skfuzzy.trimf``."""
-    (row,) = _term_rows([(float(a), float(b), float(c))])
+    (row,) = pack_terms([(float(a), float(b), float(c))])
     return np.asarray(_membership_ufunc(np.asarray(x, dtype=np.float64), *row), dtype=np.float64)

@@ -33,7 +33,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .inference import _term_rows, aggregated_batch, evaluate_batch, rule_strengths_batch, triangular
+from .inference import aggregated_batch, evaluate_batch, pack_terms, rule_strengths_batch, triangular
 
 __all__ = ["FuzzyVariable", "RuleTable", "MamdaniController"]
 
@@ -208,7 +208,7 @@ class MamdaniController:
         for i_row, row in enumerate(rules.cells):
             for j_col, term in enumerate(row):
                 table[e_idx[rules.columns[j_col]], r_idx[rules.rows[i_row]]] = out_names.index(term)
-        terms = _term_rows([*self.error.terms.values(), *self.rate.terms.values(), *self.output.terms.values()])
+        terms = pack_terms([*self.error.terms.values(), *self.rate.terms.values(), *self.output.terms.values()])
         universes = np.array([self.error.universe, self.rate.universe, self.output.universe], dtype=np.float64)
         packed = tuple(np.require(a, requirements="C") for a in (terms, table, universes, self._fixed_breakpoints()))
         for a in packed:
