@@ -1,13 +1,13 @@
 """Interquartile mean with a 95 % stratified percentile-bootstrap interval (rliable's recipe, by scipy).
 
 IQM: the mean of the middle 50 % of the values, exactly ``scipy.stats.trim_mean(x, 0.25)`` (rliable's
-definition: ``int(n / 4)`` values cut from each end), robust to a few outlying episodes. The interval
-is ``scipy.stats.bootstrap`` with ``method="percentile"``: with several samples (strata: scenarios)
-scipy resamples each one independently, with replacement and at its own size, which is rliable's
-stratified bootstrap; with one stratum it is the plain percentile bootstrap. ``n_boot`` resamples,
-the 2.5 and 97.5 percentiles of the resampled IQMs. NaN values (undefined metric) are dropped; inf values (never settled, never recovered) are kept and
-make the IQM inf only if they reach the middle half (then the interval's ends are order statistics
-of the resampled IQMs, which may be inf).
+definition: ``int(n / 4)`` values cut from each end), robust to a few outlying episodes. The interval is
+``scipy.stats.bootstrap`` with ``method="percentile"``: with several samples (strata: scenarios) scipy
+resamples each one independently, with replacement and at its own size, which is rliable's stratified
+bootstrap; with one stratum it is the plain percentile bootstrap. ``n_boot`` resamples, the 2.5 and 97.5
+percentiles of the resampled IQMs. NaN values (undefined metric) are dropped; inf values (never settled,
+never recovered) are kept and make the IQM inf only if they reach the middle half (then the interval's
+ends are order statistics of the resampled IQMs, which may be inf).
 """
 
 from __future__ import annotations
