@@ -397,3 +397,16 @@ def test_a_replaced_gust_moves_the_scorecard_window():
     assert 5.0 <= t[blowing].min() < 5.02 and 6.98 < t[blowing].max() <= 7.0
     headings = np.arctan2(traj.wind[:, 600, 1], traj.wind[:, 600, 0])
     assert headings[0] != headings[1]  # random heading per seed, one window for both
+
+
+def test_wind_from_name_inverts_the_model_name():
+    from quadhover_env.wind import WIND_MODELS, wind_from_name
+
+    for name in WIND_MODELS:
+        assert wind_from_name(name).name == name
+    assert wind_from_name("dryden_severe") == DrydenTurbulence("severe")
+    combo = StepGust() + DrydenTurbulence("light") + OneMinusCosineGust()
+    assert wind_from_name(combo.name) == combo
+    for bad in ("", "dryden", "step_gust+gale", None):
+        with pytest.raises(ValueError, match="valid: none, step_gust"):
+            wind_from_name(bad)

@@ -30,7 +30,8 @@ References:
 Modules, one concept each: :mod:`.base` (the :class:`WindModel` / :class:`WindProcess` interfaces),
 :mod:`.steady` (:class:`NoWind`, the paper's :class:`StepGust`), :mod:`.discrete` (the 1-cosine gust),
 :mod:`.dryden` (Dryden spectra and discretisation) with :mod:`.dryden_kernel` (its compiled recursion),
-:mod:`.compose` (sums), :mod:`.checks` (argument checks). Everything public is importable from here.
+:mod:`.compose` (sums), :mod:`.registry` (models by name), :mod:`.checks` (argument checks).
+Everything public is importable from here.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from .base import WindModel, WindProcess
 from .compose import SumWind, gust_window, make_wind
 from .discrete import OneMinusCosineGust
 from .dryden import FT, KNOT, W20_KNOTS, DrydenTurbulence, van_loan
+from .registry import WIND_MODELS, wind_from_name
 from .steady import NoWind, StepGust
 
 __all__ = [
@@ -52,6 +54,8 @@ __all__ = [
     "SumWind",
     "make_wind",
     "gust_window",
+    "WIND_MODELS",
+    "wind_from_name",
     "counter_normals",
     "van_loan",
     "FT",
