@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import gymnasium as gym
@@ -13,7 +14,8 @@ from .randomization import Randomization
 from .scenarios import DT, Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
 from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
-from .reward import W_EFFORT
+from .reward import RewardWeights
+from .validation import check_int, check_keywords, check_seed, is_int
 from .vehicle import Vehicle
 
 
@@ -71,7 +73,8 @@ class QuadHoverEnv(gym.Env):
 
     ``reward = exp(-cost)`` in (0, 1], with
     ``cost = |e_pos| + |e_pos|^2 + 0.5 (phi^2 + theta^2) + 0.05 psi^2 + 0.05 |v|^2 + 0.02 |omega|^2
-    + 0.05 sum_i (a_i - a_hover)^2`` (SI units; see :mod:`quadhover_env.reward`).
+    + 0.05 sum_i (a_i - a_hover)^2`` (SI units; every weight is the argument ``reward_weights``, see
+    :mod:`quadhover_env.reward`). The step whose state became non-finite has reward 0.
 
     ## Starting State
 
@@ -84,13 +87,17 @@ class QuadHoverEnv(gym.Env):
     ``terminated`` (crash), with ``info["termination"]`` the reason:
     ``"tilt"`` (|roll| or |pitch| > 1 rad), ``"ground_impact"`` (meeting the ground faster than
     1 m/s), ``"out_of_bounds"`` (a position error > 5 m, a speed component > 20 m/s or a body rate
-    > 20 rad/s). ``truncated`` when the scenario's duration is reached: exactly duration / 0.01 s
-    steps (2000 for ``hover``), applied by the ``TimeLimit`` that ``gym.make`` returns.
+    > 20 rad/s), ``"non_finite"`` (the state holds a NaN or an infinity, e.g. parameters that
+    overflow; checked first; the observation's NaN entries then read 0, so it stays in the
+    observation space). ``truncated`` when the scenario's duration is reached: exactly duration /
+    0.01 s steps (2000 for ``hover``), applied by the ``TimeLimit`` that ``gym.make`` returns;
+    ``gym.make(..., max_episode_steps=K)`` sets K steps instead, longer or shorter.
 
     ## Arguments
 
     ``gym.make("QuadHover-v0", scenario="hover", vehicle=None, randomize=None, action_history=0,
-    params=None, render_mode=None, substeps=1)``
+    params=None, render_mode=None, substeps=1, reward_weights=None)``; an unknown argument or a bad
+    value raises ValueError naming it and what it may be (docs/developing-api.md).
 
     * ``scenario``: a name (``hover``, ``gust``, ``cosine_gust``, ``turbulence``, ``tilted``) or a
       :class:`~quadhover_env.scenarios.Scenario`.
@@ -101,12 +108,15 @@ class QuadHoverEnv(gym.Env):
       (``"realistic"``), a dict or a :class:`~quadhover_env.randomization.Randomization`; the drawn
       vehicle is ``info["vehicle"]`` at reset.
     * ``action_history``: append the last k actions to the observation (0: off).
-    * ``action_rate_penalty``: reward weight w on sum_i (a_i - a_i,prev)^2 (0: off; see
-      :mod:`quadhover_env.reward`); ``effort_penalty``: the reward weight on sum_i (a_i - a_hover)^2
-      (default 0.05).
+    * ``reward_weights``: the weights of the reward's terms, a dict of some of ``position_l1``,
+      ``position``, ``tilt``, ``yaw``, ``velocity``, ``rate``, ``effort``, ``action_rate`` (the rest
+      keep their defaults) or a :class:`~quadhover_env.reward.RewardWeights`; each finite and >= 0.
+    * ``action_rate_penalty``: the ``action_rate`` weight w on sum_i (a_i - a_i,prev)^2 (default 0:
+      off); ``effort_penalty``: the ``effort`` weight on sum_i (a_i - a_hover)^2 (default 0.05).
+      Shorthands for ``reward_weights``; giving one and the same weight there is an error.
     * ``params``: :class:`~quadhover_env.params.QuadParams` replacing the vehicle's (default: its own).
     * ``render_mode``: ``"rgb_array"`` (H x W x 3 uint8: side view and altitude trace) or ``"human"``.
-    * ``substeps``: RK4 sub-steps per 10 ms control step.
+    * ``substeps``: RK4 sub-steps per 10 ms control step (an int in [1, 1000]).
 
     ``info`` holds ``time`` (s), ``wind`` (m/s, world frame), ``wind_model`` (its name),
     ``rotor_speeds`` (the actual, lagged rotor speeds, rad/s), ``altitude`` (the true altitude, m)
@@ -129,14 +139,17 @@ class QuadHoverEnv(gym.Env):
         vehicle: str | Vehicle | None = None,
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
-        action_rate_penalty: float = 0.0,
-        effort_penalty: float = W_EFFORT,
+        action_rate_penalty: float | None = None,
+        effort_penalty: float | None = None,
+        reward_weights: dict[str, float] | RewardWeights | None = None,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.scenario = get_scenario(scenario)
         self.sim = HoverSimulator(1, self.scenario, vehicle, substeps, randomize, action_history, params,
-                                  action_rate_penalty=action_rate_penalty, effort_penalty=effort_penalty)
+                                  action_rate_penalty=action_rate_penalty, effort_penalty=effort_penalty,
+                                  reward_weights=reward_weights)
+        self.reward_weights = self.sim.reward_weights
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.render_mode = render_mode
@@ -151,7 +164,7 @@ class QuadHoverEnv(gym.Env):
         return self.sim.state[0]
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=check_seed("seed", seed))
         self.sim.reset(self._index, [self.np_random])
         if self._renderer is not None:
             self._renderer.clear()
@@ -202,12 +215,37 @@ def make_env(scenario: str | Scenario = "hover", **kwargs) -> gym.Env:
 
     The episode length belongs to the scenario (hover 2000 steps, gust 3000), so the time limit is
     applied here rather than by one fixed ``max_episode_steps`` in the registration (which is None);
-    ``env.spec.max_episode_steps`` reports it. ``gym.make(..., max_episode_steps=K)`` adds Gymnasium's
-    own limit on top, which can only shorten episodes: for longer ones pass a ``Scenario`` with a
-    longer ``duration``.
+    ``env.spec.max_episode_steps`` reports it. ``gym.make(..., max_episode_steps=K)`` is honoured as
+    Gymnasium users expect, longer or shorter than the scenario: gym.make puts its own ``TimeLimit(K)``
+    outside and does not pass K on, so it is read from gym.make's call (:func:`_requested_time_limit`)
+    and this inner limit is K too (K = -1, Gymnasium's "no time limit": no inner limit either).
+    Unknown keyword arguments raise ValueError listing the valid ones.
     """
+    check_keywords(QuadHoverEnv.__init__, kwargs, "gym.make('QuadHover-v0')")
+    requested = _requested_time_limit()
     env = QuadHoverEnv(scenario=scenario, **kwargs)
-    return gym.wrappers.TimeLimit(env, max_episode_steps=env.scenario.max_episode_steps)
+    if requested == -1:
+        return env
+    limit = env.scenario.max_episode_steps if requested is None else requested
+    return gym.wrappers.TimeLimit(env, max_episode_steps=limit)
+
+
+def _requested_time_limit() -> int | None:
+    """The ``max_episode_steps`` of the ``gym.make`` call running :func:`make_env` (its argument, else
+    that of the spec it was given), checked; None if none was asked for or make_env was called directly."""
+    frame = sys._getframe(2)  # make_env's caller
+    try:
+        if frame.f_code is not gym.envs.registration.make.__code__:
+            return None
+        requested = frame.f_locals.get("max_episode_steps")
+        if requested is None:
+            requested = getattr(frame.f_locals.get("env_spec"), "max_episode_steps", None)
+    finally:
+        del frame
+    if requested is None or is_int(requested) and requested == -1:
+        return requested
+    return check_int("max_episode_steps", requested, 1, meaning="the time limit in steps; -1: none; None: the "
+                     "scenario's duration / 0.01 s")
 
 
 def vehicle_description(sim: HoverSimulator, i: int) -> dict[str, float]:

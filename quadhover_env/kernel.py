@@ -11,7 +11,10 @@ for each of N vehicles in one call, the stages of one control step:
    stage time), and the rotor drag / flapping wrench is re-evaluated at each stage; ground contact
    after each sub-step;
 3. the true observation, the reward (from the true observation) and the episode-end code;
-4. the sensor model: bias + counter-based Gaussian noise on the observation the policy sees.
+4. the sensor model: bias + counter-based Gaussian noise on the observation the policy sees;
+5. a vehicle whose state is no longer finite (parameters that overflow, say) ends its episode
+   ("non_finite"): its observation's NaN entries read 0 (every entry stays inside the observation
+   space) and its reward is 0. Its state is left as it is, for inspection.
 
 Every vehicle has its own parameter row (``prm`` (N, N_PARAMS)), motor state, delay line and
 sensor model. A stage whose coefficients are zero for a vehicle is skipped for it, so the ideal
@@ -50,6 +53,7 @@ import numpy as np
 from . import dynamics, reward, spaces
 from .counter_rng import fill_ziggurat_normals
 from .params import P
+from .reward import RW
 from .spaces import O
 from .state import S
 
@@ -63,7 +67,7 @@ _rotor_aero_wrench = _jit(dynamics.rotor_aero_wrench_trig)
 _action_to_omega = _jit(spaces.action_to_omega)
 _hover_reward = _jit(reward.hover_reward)
 
-_TILT, _GROUND, _OUT = 1, 2, 3
+_TILT, _GROUND, _OUT, _NON_FINITE = 1, 2, 3, 4  # spaces.TERMINATION_REASONS
 _POS_LIM, _VEL_LIM, _RATE_LIM = spaces.POSITION_LIMIT, spaces.VELOCITY_LIMIT, spaces.RATE_LIMIT
 _TILT_LIM, _IMPACT_LIM = spaces.TILT_LIMIT, spaces.IMPACT_SPEED_LIMIT
 
@@ -218,12 +222,13 @@ def _measure_row(i, obs, sensor, bias, key, counter, noise):
 
 @_jit
 def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort):
+                steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
     """Every stage for one vehicle before the next (its data stays in L1; a pass per stage over
     4096 vehicles re-reads ~2 MB each time)."""
     h = dt / substeps
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
     noise = np.empty(12)
+    w_change = weights[RW.ACTION_RATE]
     for i in range(lo, hi):
         effort, change = _command_row(i, action, prm, hover_action, steps, delay, line, command, last,
                                       w_change != 0.0)
@@ -232,30 +237,35 @@ def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_ac
         o = obs[i]
         rew[i] = _hover_reward(
             o[O.EX], o[O.EY], o[O.EZ], o[O.PHI], o[O.THETA], o[O.PSI],
-            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], effort, change, w_change, w_effort,
+            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], effort, change, w_change, weights[RW.EFFORT],
+            weights[RW.POSITION_L1], weights[RW.POSITION], weights[RW.TILT], weights[RW.YAW], weights[RW.VELOCITY],
+            weights[RW.RATE],
         )
         code[i] = end_code(state[i], target[i], impact)
         if sensing[i]:
             _measure_row(i, obs, sensor, bias, keys[i], np.uint64(steps[i] + 1), noise)
+        if code[i] == _NON_FINITE:
+            _finite_row(i, obs)
+            rew[i] = 0.0
 
 
 @numba.njit(cache=True, error_model="numpy")
 def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-         steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort):
+         steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
     """One control step for N vehicles (the stages of the module docstring), in place.
 
     Inputs: ``action`` (N, 4) finite (checked by the caller), ``wind`` (N, 3), ``target`` (N, 3),
     ``prm`` (N, N_PARAMS), ``hover_action`` (N,), ``steps`` (N,) steps since each episode start,
     ``delay`` (N,) int, ``sensing`` (N,) bool (sensor model on), ``sensor`` (N, 4) noise stds by
     :class:`~quadhover_env.vehicle.SN`, ``bias`` (N, 12), ``keys`` (N,) uint64 noise keys,
-    ``last`` (N, 4) the previous clipped actions (updated in place), ``w_change`` the reward weight
-    on their change (``action_rate_penalty``), ``w_effort`` the weight on the effort (``effort_penalty``).
+    ``last`` (N, 4) the previous clipped actions (updated in place; only if the ``action_rate``
+    weight is not 0), ``weights`` the reward weights (:meth:`~quadhover_env.reward.RewardWeights.as_array`).
     State, written in place: ``state`` (N, 12), ``motor`` (N, 4) actual rotor speeds, ``line``
     (N, L, 4) delay lines. Outputs: ``obs`` (N, 12) float32 (measured), ``rew`` (N,) (from the true
     state), ``code`` (N,) int, ``command`` (N, 4) the commands that reached the motors.
     """
     _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
-                motor, steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort)
+                motor, steps, delay, line, command, sensing, sensor, bias, keys, last, weights)
 
 
 PARALLEL_MIN_ENVS = 1024
@@ -264,13 +274,13 @@ PARALLEL_MIN_ENVS = 1024
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
 def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                  steps, delay, line, command, sensing, sensor, bias, keys, last, w_change, w_effort):
+                  steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
     """:func:`step` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
     n = state.shape[0]
     for c in numba.prange(chunks):
         _step_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
                     hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys,
-                    last, w_change, w_effort)
+                    last, weights)
 
 
 def parallel_chunks(num_envs: int, num_threads: int | None) -> int:
@@ -281,7 +291,15 @@ def parallel_chunks(num_envs: int, num_threads: int | None) -> int:
 
 @_jit
 def end_code(x, target, impact):
-    """0 while flying; else the index of the reason in ``spaces.TERMINATION_REASONS``."""
+    """0 while flying; else the index of the reason in ``spaces.TERMINATION_REASONS``.
+
+    A non-finite state comes first: NaN compares False with every limit, so it would fly on.
+    """
+    nan_if_not_finite = 0.0
+    for j in range(12):
+        nan_if_not_finite += x[j] * 0.0  # 0 for a finite entry, NaN for NaN or +-inf
+    if nan_if_not_finite != 0.0:
+        return _NON_FINITE
     if impact > _IMPACT_LIM:
         return _GROUND
     if abs(x[S.PHI]) > _TILT_LIM or abs(x[S.THETA]) > _TILT_LIM:
@@ -303,6 +321,14 @@ def _observe_row(i, state, target, obs):
     obs[i, O.THETA] = min(max(x[S.THETA], -np.pi), np.pi)
     psi = (x[S.PSI] + np.pi) % (2.0 * np.pi) - np.pi
     obs[i, O.PSI] = min(max(psi, -np.pi), np.pi)
+
+
+@_jit
+def _finite_row(i, obs):
+    """Row i of ``obs`` with its NaN entries set to 0 (the clipping has already mapped +-inf to the bounds)."""
+    for j in range(12):
+        if obs[i, j] != obs[i, j]:
+            obs[i, j] = 0.0
 
 
 @_jit

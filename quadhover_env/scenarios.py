@@ -17,12 +17,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .params import QuadParams
+from .spaces import POSITION_LIMIT, TILT_LIMIT
 from .state import N_STATE, S
+from .validation import check_real, is_real
 from .vehicle import Vehicle, get_vehicle
 from .wind import DrydenTurbulence, NoWind, OneMinusCosineGust, StepGust, WindModel
 
@@ -31,6 +34,34 @@ DT = 0.01
 
 PAPER_START = (-1.0, 0.0, 0.0)
 PAPER_TARGET = (-1.0, 0.0, -1.0)
+
+
+def _check_overrides(overrides) -> tuple[tuple[str, float | None], ...]:
+    """``param_overrides`` as (field, value) pairs, each field of QuadParams once, each value valid for it."""
+    valid = [f.name for f in dataclasses.fields(QuadParams)]
+    if isinstance(overrides, Mapping):
+        pairs = list(overrides.items())
+    elif isinstance(overrides, (list, tuple)) and all(isinstance(p, (list, tuple)) and len(p) == 2 for p in overrides):
+        pairs = [tuple(p) for p in overrides]
+    else:
+        raise ValueError(f"Scenario.param_overrides must be a dict {{field: value}} or (field, value) pairs of "
+                         f"QuadParams fields ({', '.join(valid)}), got {overrides!r}")
+    keys = [k for k, _ in pairs]
+    for key in keys:
+        if key not in valid:
+            raise ValueError(f"Scenario.param_overrides names unknown QuadParams field {key!r}; valid: {', '.join(valid)}")
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"Scenario.param_overrides names a field twice: {keys}")
+    for key, value in pairs:  # each value by its field's rule (whether the vehicle can hover is checked when flown)
+        try:
+            if key == "omega_max":
+                if value is not None:
+                    check_real("QuadParams.omega_max", value, 0.0, strict=True, meaning="rad/s, or None")
+            else:
+                QuadParams(**{key: value, "omega_max": None})
+        except ValueError as err:
+            raise ValueError(f"Scenario.param_overrides: {err}") from None
+    return tuple(pairs)
 
 
 @dataclass(frozen=True)
@@ -54,7 +85,8 @@ class Scenario:
     wind: WindModel = field(default_factory=NoWind)
     """Air-velocity model (see :mod:`quadhover_env.wind`)."""
     param_overrides: tuple[tuple[str, float], ...] = ()
-    """(field, value) pairs replacing :class:`QuadParams` fields for this scenario."""
+    """(field, value) pairs replacing :class:`QuadParams` fields for this scenario; a dict
+    ``{"m": 5.0}`` is accepted and stored as pairs. Each value must be valid for its field."""
     disturbance_window: tuple[float, float] | None = None
     """(start, end) of the discrete disturbance for the scorecard's gust metrics, s."""
     vehicle: str | Vehicle | None = None
@@ -62,26 +94,48 @@ class Scenario:
     the choice to the env (its ``vehicle=`` argument, default ``"ideal"``). An env's ``vehicle=`` wins."""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"Scenario.duration must be a finite number > 0 s, got {self.duration!r}")
+        """Check every field (ValueError naming it); reject a scenario whose episodes would end at once."""
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"Scenario.name must be a non-empty str, got {self.name!r}")
+        check_real("Scenario.duration", self.duration, 0.0, strict=True, meaning="s")
         steps = self.duration / DT
         if abs(steps - round(steps)) > 1e-9:
             raise ValueError(f"Scenario.duration must be a multiple of {DT} s, got {self.duration!r}")
         for name in ("start_position", "target"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (3,) or not np.all(np.isfinite(value)):
-                raise ValueError(f"Scenario.{name} must be 3 finite numbers (NED, m), got {getattr(self, name)!r}")
-        if self.start_position[2] > 0:
-            raise ValueError(f"Scenario.start_position z must be <= 0 (NED, ground at 0), got {self.start_position[2]!r}")
-        for name in ("start_position_noise", "start_tilt", "start_yaw"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"Scenario.{name} must be a finite number >= 0, got {value!r}")
+            if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3 \
+                    or not all(is_real(v) and math.isfinite(v) for v in value):
+                raise ValueError(f"Scenario.{name} must be 3 finite numbers (x, y, z NED, m), got {value!r}")
+            object.__setattr__(self, name, tuple(float(v) for v in value))
+            if self.__getattribute__(name)[2] > 0:
+                raise ValueError(f"Scenario.{name} z must be <= 0 (NED: z is down and the ground is z = 0; "
+                                 f"altitude = -z), got {value[2]!r}: it is below the ground")
+        for name in ("start_position_noise", "start_tilt", "start_yaw"):
+            check_real(f"Scenario.{name}", getattr(self, name), 0.0)
+        if self.start_tilt >= TILT_LIMIT:
+            raise ValueError(f"Scenario.start_tilt must be < {TILT_LIMIT} rad (the tilt limit ends the episode), "
+                             f"got {self.start_tilt!r}")
+        reach = [abs(s - t) for s, t in zip(self.start_position, self.target)]
+        reach = [reach[0] + self.start_position_noise, reach[1] + self.start_position_noise,
+                 reach[2] + (self.start_position_noise if self.airborne else 0.0)]
+        if max(reach) > POSITION_LIMIT:
+            raise ValueError(
+                f"Scenario: the start (start_position {self.start_position} +- start_position_noise "
+                f"{self.start_position_noise}) can be {max(reach):g} m from the target {self.target} along one axis, "
+                f"beyond the out-of-bounds limit of {POSITION_LIMIT:g} m: every such episode would end at its first "
+                "step; move start_position or target closer")
+        if not isinstance(self.wind, WindModel):
+            raise ValueError(f"Scenario.wind must be a wind model of quadhover_env.wind (e.g. NoWind(), StepGust(), "
+                             f"OneMinusCosineGust(), DrydenTurbulence('severe'), or a sum of them), got {self.wind!r}")
+        object.__setattr__(self, "param_overrides", _check_overrides(self.param_overrides))
+        if self.disturbance_window is not None:
+            w = self.disturbance_window
+            if isinstance(w, (str, bytes)) or not hasattr(w, "__len__") or len(w) != 2 \
+                    or not all(is_real(v) and math.isfinite(v) for v in w) or not 0 <= w[0] <= w[1] <= self.duration:
+                raise ValueError(f"Scenario.disturbance_window must be None or (start, end) in s with "
+                                 f"0 <= start <= end <= duration ({self.duration:g}), got {w!r}")
+            object.__setattr__(self, "disturbance_window", (float(w[0]), float(w[1])))
         get_vehicle(self.vehicle) if self.vehicle is not None else None  # ValueError naming the valid names
-        valid = {f.name for f in dataclasses.fields(QuadParams)}
-        for key, _ in self.param_overrides:
-            if key not in valid:
-                raise ValueError(f"Scenario.param_overrides names unknown QuadParams field {key!r}; valid: {sorted(valid)}")
 
     @property
     def max_episode_steps(self) -> int:
@@ -103,7 +157,9 @@ class Scenario:
         base = get_vehicle(vehicle if vehicle is not None else self.vehicle)
         if params is not None:
             if not isinstance(params, QuadParams):
-                raise ValueError(f"params must be a QuadParams, got {params!r}")
+                raise ValueError(f"params must be None or a QuadParams (e.g. params=QuadParams(m=5.0)); to change a few "
+                                 f"fields of the vehicle's own parameters use Scenario(param_overrides={{...}}); "
+                                 f"got {params!r}")
             base = dataclasses.replace(base, params=params)
         if self.param_overrides:
             base = dataclasses.replace(base, params=self.apply(base.params))
@@ -143,6 +199,6 @@ def get_scenario(scenario: str | Scenario) -> Scenario:
     """Look a scenario up by name (or pass a :class:`Scenario` through)."""
     if isinstance(scenario, Scenario):
         return scenario
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; valid names: {', '.join(SCENARIOS)}")
+    if not isinstance(scenario, str) or scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; valid names: {', '.join(SCENARIOS)} (or a Scenario)")
     return SCENARIOS[scenario]

@@ -19,10 +19,11 @@ import numpy as np
 from . import kernel
 from .params import N_PARAMS, P, QuadParams
 from .randomization import Randomization, get_randomization
-from .reward import W_EFFORT
+from .reward import RewardWeights, reward_weights as resolve_reward_weights
 from .scenarios import DT, Scenario
 from .spaces import N_ACTION, N_OBS, omega_to_action
 from .state import N_STATE
+from .validation import check_int
 from .vehicle import DESCRIPTION_KEYS, N_SENSOR, Vehicle, pack_descriptions
 
 SUBSTEPS = 1
@@ -36,20 +37,14 @@ MAX_ACTION_HISTORY = 100
 """Largest ``action_history`` (1 s of commands)."""
 
 
+MAX_SUBSTEPS = 1000
+"""Largest ``substeps`` (a 10 us RK4 step)."""
+
+
 def check_action_history(k) -> int:
     """``action_history`` must be an int in [0, MAX_ACTION_HISTORY]."""
-    if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not 0 <= k <= MAX_ACTION_HISTORY:
-        raise ValueError(f"action_history must be an int in [0, {MAX_ACTION_HISTORY}] (the number of past actions "
-                         f"appended to the observation), got {k!r}")
-    return int(k)
-
-
-def check_penalty(name: str, w) -> float:
-    """A reward weight (``action_rate_penalty``, ``effort_penalty``) must be a finite number >= 0."""
-    if isinstance(w, (bool, np.bool_)) or not isinstance(w, (int, float, np.integer, np.floating)) \
-            or not np.isfinite(w) or w < 0:
-        raise ValueError(f"{name} must be a finite number >= 0 (a reward weight, see quadhover_env.reward), got {w!r}")
-    return float(w)
+    return check_int("action_history", k, 0, MAX_ACTION_HISTORY, "the number of past actions appended to the "
+                     "observation")
 
 
 class HoverSimulator:
@@ -58,12 +53,10 @@ class HoverSimulator:
     def __init__(self, num_envs: int, scenario: Scenario, vehicle=None,
                  substeps: int = SUBSTEPS, randomize: Randomization | str | dict | None = None,
                  action_history: int = 0, params: QuadParams | None = None, num_threads: int | None = None,
-                 action_rate_penalty: float = 0.0, effort_penalty: float = W_EFFORT):
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs must be >= 1, got {num_envs!r}")
-        if int(substeps) < 1:
-            raise ValueError(f"substeps must be >= 1, got {substeps!r}")
-        self.num_envs = n = int(num_envs)
+                 action_rate_penalty: float | None = None, effort_penalty: float | None = None,
+                 reward_weights: dict[str, float] | RewardWeights | None = None):
+        self.num_envs = n = check_int("num_envs", num_envs, 1, meaning="the number of copies")
+        substeps = check_int("substeps", substeps, 1, MAX_SUBSTEPS, "RK4 sub-steps per 10 ms control step")
         self.scenario = scenario
         if isinstance(vehicle, (list, tuple)):  # one vehicle per copy
             if len(vehicle) != n:
@@ -81,8 +74,9 @@ class HoverSimulator:
             for base in dict.fromkeys(bases):
                 self.randomize.check(base)
         self.action_history = check_action_history(action_history)
-        self.action_rate_penalty = check_penalty("action_rate_penalty", action_rate_penalty)
-        self.effort_penalty = check_penalty("effort_penalty", effort_penalty)
+        self.reward_weights = resolve_reward_weights(reward_weights, effort_penalty, action_rate_penalty)
+        """The weights of the reward's terms (:class:`~quadhover_env.reward.RewardWeights`)."""
+        self._weights = self.reward_weights.as_array()
         self.substeps = int(substeps)
         self.dt = DT
         max_delay = max(max(b.delay_steps for b in bases), (self.randomize.max_delay or 0) if self.randomize else 0)
@@ -108,7 +102,7 @@ class HoverSimulator:
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
-        self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (kept only with action_rate_penalty)
+        self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (kept only with an action_rate weight)
 
         self.state = np.zeros((n, N_STATE))
         self.target = np.tile(np.asarray(scenario.target, dtype=np.float64), (n, 1))
@@ -218,7 +212,7 @@ class HoverSimulator:
         args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
                 self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-                self._last_action, self.action_rate_penalty, self.effort_penalty)
+                self._last_action, self._weights)
         if self.chunks > 1:
             kernel.step_parallel(self.chunks, *args)
         else:

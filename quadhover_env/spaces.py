@@ -60,8 +60,9 @@ def observation_bounds(action_history: int = 0) -> tuple[np.ndarray, np.ndarray]
     return -high, high
 
 
-TERMINATION_REASONS = ("", "tilt", "ground_impact", "out_of_bounds")
-"""``info["termination"]`` by kernel code; code 0 (empty string) means the episode goes on."""
+TERMINATION_REASONS = ("", "tilt", "ground_impact", "out_of_bounds", "non_finite")
+"""``info["termination"]`` by kernel code; code 0 (empty string) means the episode goes on.
+``"non_finite"``: the state holds a NaN or an infinity (parameters that overflow, say); checked first."""
 
 
 def action_to_omega(action, omega_max):

@@ -20,7 +20,8 @@ from .randomization import Randomization
 from .scenarios import Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
 from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
-from .reward import W_EFFORT
+from .reward import RewardWeights
+from .validation import check_int, check_keywords, check_seed
 from .vehicle import Vehicle
 
 _REASONS = np.array(TERMINATION_REASONS)
@@ -44,6 +45,11 @@ class QuadHoverVectorEnv(VectorEnv):
             also be a list of N vehicles, one per copy: many different vehicles in one kernel call.
         num_threads: numba threads for batches of at least ``kernel.PARALLEL_MIN_ENVS`` (1024) copies
             (default None: numba's thread count; 1: serial). Results are identical either way.
+        reward_weights, action_rate_penalty, effort_penalty: the reward's weights, as for the single env.
+
+    A bad argument (an unknown one, a wrong type, a value out of range) raises ValueError naming it
+    and what it may be; so does ``reset(seed=...)`` with anything but None, an int >= 0 (copy i gets
+    seed + i) or a list of N such values (or None).
 
     ``info`` per step: ``time`` (N,), ``wind`` (N, 3), ``wind_model`` (N,) str, ``rotor_speeds``
     (N, 4), ``altitude`` (N,), ``termination`` (N,) str, each with its ``_key`` mask, as Gymnasium's
@@ -69,26 +75,28 @@ class QuadHoverVectorEnv(VectorEnv):
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
         num_threads: int | None = None,
-        action_rate_penalty: float = 0.0,
-        effort_penalty: float = W_EFFORT,
+        action_rate_penalty: float | None = None,
+        effort_penalty: float | None = None,
+        reward_weights: dict[str, float] | RewardWeights | None = None,
     ):
         if render_mode is not None:
             raise ValueError(f"QuadHoverVectorEnv does not render (got render_mode={render_mode!r}); render a single env")
-        mode = AutoresetMode(autoreset_mode) if isinstance(autoreset_mode, str) else autoreset_mode
-        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}")
+        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+        mode = next((m for m in modes if autoreset_mode is m or autoreset_mode == m.value), None)
+        if mode is None:
+            raise ValueError(f"autoreset_mode must be AutoresetMode.NEXT_STEP or SAME_STEP (or "
+                             f"{modes[0].value!r}, {modes[1].value!r}), got {autoreset_mode!r}")
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
         self.scenario = get_scenario(scenario)
         self.sim = HoverSimulator(num_envs, self.scenario, vehicle, substeps, randomize, action_history, params,
-                                   num_threads, action_rate_penalty, effort_penalty)
+                                   num_threads, action_rate_penalty, effort_penalty, reward_weights)
+        self.reward_weights = self.sim.reward_weights
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.num_envs = n = self.sim.num_envs
-        limit = self.scenario.max_episode_steps if max_episode_steps is None else int(max_episode_steps)
-        if limit < 1:
-            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps!r}")
-        self.max_episode_steps = limit
+        self.max_episode_steps = self.scenario.max_episode_steps if max_episode_steps is None else check_int(
+            "max_episode_steps", max_episode_steps, 1, meaning="the time limit in steps; None: the scenario's")
         self.render_mode = None
         self.single_action_space = gym_spaces.Box(-1.0, 1.0, (N_ACTION,), np.float32)
         self.single_observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history), dtype=np.float32)
@@ -110,14 +118,7 @@ class QuadHoverVectorEnv(VectorEnv):
         return self._rngs
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        if seed is None:
-            seeds = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"reset(seed=list) needs {self.num_envs} seeds, one per copy; got {len(seeds)}")
+        seeds = self._seeds(seed)
         # like gym.Env.reset: a None seed keeps the copy's current stream
         self._rngs = [rng if s is None else seeding.np_random(s)[0] for s, rng in zip(seeds, self._rngs)]
         self.sim.reset(self._all, self._rngs)
@@ -178,11 +179,23 @@ class QuadHoverVectorEnv(VectorEnv):
         self._done = done
         return obs, reward, terminated, truncated, info
 
+    def _seeds(self, seed) -> list[int | None]:
+        """One seed per copy from ``reset(seed=...)``: None, an int (copy i gets seed + i) or a list of N."""
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, (list, tuple, np.ndarray)):
+            if len(seed) != self.num_envs:
+                raise ValueError(f"reset(seed=list) needs {self.num_envs} seeds, one per copy; got {len(seed)}")
+            return [check_seed(f"reset: seed[{i}]", s) for i, s in enumerate(seed)]
+        first = check_seed("reset: seed", seed, f"or a list of {self.num_envs} such seeds, one per copy")
+        return [first + i for i in range(self.num_envs)]
+
     def close_extras(self, **kwargs):
         pass
 
 
 def make_vector_env(num_envs: int = 1, **kwargs) -> QuadHoverVectorEnv:
-    """Vector entry point of ``QuadHover-v0``."""
+    """Vector entry point of ``QuadHover-v0`` (unknown keyword arguments raise ValueError listing the valid ones)."""
+    check_keywords(QuadHoverVectorEnv.__init__, kwargs, "gym.make_vec('QuadHover-v0')")
     return QuadHoverVectorEnv(num_envs=num_envs, **kwargs)
 
