@@ -286,13 +286,22 @@ def test_random_actions_never_leave_the_observation_space(seed, scenario, action
 
 
 def test_crash_on_the_last_step_sets_both_flags_in_single_and_vector_env():
-    edge = Scenario("edge", duration=0.01, start_position=(0.0, 0.0, -1.0), target=(6.0, 0.0, -1.0))
+    """Motors off at 1 m: a free fall that meets the ground faster than 1 m/s at step K; a scenario
+    of exactly K steps ends with both flags at that step."""
+    off = np.full(4, -1.0, dtype=np.float32)
+    probe = QuadHoverEnv(Scenario("fall", duration=5.0, start_position=(0.0, 0.0, -1.0), target=(0.0, 0.0, -1.0)))
+    probe.reset(seed=0)
+    crash = next(k for k in range(1, 500) if probe.step(off)[2])
+    edge = Scenario("edge", duration=crash * 0.01, start_position=(0.0, 0.0, -1.0), target=(0.0, 0.0, -1.0))
     single = gym.make("QuadHover-v0", scenario=edge)
     single.reset(seed=0)
-    _, _, s_term, s_trunc, _ = single.step(hover_action())
+    for _ in range(crash):
+        _, _, s_term, s_trunc, info = single.step(off)
+    assert info["termination"] == "ground_impact"
     venv = QuadHoverVectorEnv(1, edge)
     venv.reset(seed=0)
-    _, _, v_term, v_trunc, info = venv.step(hover_action(1))
+    for _ in range(crash):
+        _, _, v_term, v_trunc, info = venv.step(off[None])
     assert (s_term, s_trunc) == (True, True) == (bool(v_term[0]), bool(v_trunc[0]))
     assert info["wind_model"][0] == "none"
 
