@@ -6,6 +6,7 @@
     env = gym.make("QuadHover-v0", scenario="gust")
     env = gym.make("QuadHover-v0", scenario="turbulence", vehicle="realistic", randomize="realistic",
                    action_history=4)    # a real vehicle: motor lag, delay, noise, wind moments, domain randomisation
+    env = gym.make("QuadHover-v0", reward_weights={"tilt": 1.0}, max_episode_steps=5000)  # reward weights, time limit
 
 Importing this package does not import torch.
 """
@@ -21,6 +22,7 @@ jit_cache.invalidate_stale_caches(jit_cache.package_roots())  # before anything 
 from . import wind  # noqa: E402
 from .params import QuadParams
 from .randomization import RANDOMIZATIONS, Randomization, Range, get_randomization
+from .reward import RewardWeights
 from .scenarios import SCENARIOS, Scenario, get_scenario
 from .state import N_STATE, S
 from .vehicle import VEHICLES, RotorAero, SensorNoise, Vehicle, get_vehicle
@@ -31,7 +33,7 @@ ENV_ID = "QuadHover-v0"
 __all__ = [
     "ENV_ID", "N_STATE", "S", "SCENARIOS", "QuadParams", "Scenario", "get_scenario",
     "VEHICLES", "Vehicle", "SensorNoise", "RotorAero", "get_vehicle",
-    "RANDOMIZATIONS", "Randomization", "Range", "get_randomization",
+    "RANDOMIZATIONS", "Randomization", "Range", "get_randomization", "RewardWeights",
     "QuadHoverEnv", "QuadHoverVectorEnv", "wind",
 ]
 

@@ -8,11 +8,12 @@ simulations actually ran on.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, fields
 from enum import IntEnum
 
 import numpy as np
+
+from .validation import is_real
 
 
 class P(IntEnum):
@@ -43,11 +44,6 @@ PAPER_OMEGA_MAX = math.sqrt(4.34 * 9.81 / (4.0 * 1.2953e-5)) + 1000.0
 """The paper vehicle's motor speed limit, rad/s: its hover speed (906.49 rad/s) + 1000 rad/s, the
 range of the paper's fuzzy outputs. The default ``QuadParams.omega_max``; a property of the motor, so
 it does not move when ``m`` or ``b`` change."""
-
-
-def _is_real(value) -> bool:
-    """A real number (Python or numpy), not a bool."""
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
 @dataclass(frozen=True)
@@ -88,10 +84,10 @@ class QuadParams:
             if f.name == "omega_max" and value is None:
                 continue
             if f.name in ("drag_xy", "drag_z", "motor_tau"):
-                if not (_is_real(value) and math.isfinite(value) and value >= 0):
+                if not (is_real(value) and math.isfinite(value) and value >= 0):
                     raise ValueError(f"QuadParams.{f.name} must be a finite number >= 0, got {value!r}")
                 continue
-            if not (_is_real(value) and math.isfinite(value) and value > 0):
+            if not (is_real(value) and math.isfinite(value) and value > 0):
                 raise ValueError(f"QuadParams.{f.name} must be a finite number > 0, got {value!r}")
         if self.omega_max is not None and self.omega_max <= self.hover_omega:
             raise ValueError(
