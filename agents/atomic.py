@@ -1,15 +1,60 @@
 """Atomic file writes: write to a temporary file in the same directory, then ``os.replace``.
 
 An interrupted run therefore leaves either the old file or the new one, never half of one.
+The file gets the permissions a plain ``open(path, "w")`` would give it (0666 minus the umask;
+``tempfile.mkstemp`` alone would make it 0600). Temporary files are named ``.<name>.<random><ext>``
+(:data:`TEMP_PREFIX`), so a run killed mid-write leaves only dot-files that
+:func:`remove_stale_temp_files` recognises.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import re
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import IO
+
+
+def current_umask() -> int:
+    """The process's umask (read without changing it where /proc allows, else set and restored)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def temp_prefix(name: str) -> str:
+    """Prefix of the temporary files :func:`atomic_write` makes for a file called ``name``."""
+    return f".{name}."
+
+
+def remove_stale_temp_files(directory: str | os.PathLike) -> list[Path]:
+    """Delete leftovers of interrupted atomic writes in ``directory`` (not recursive); returns them.
+
+    Only call this while holding the directory's run lock (:mod:`agents.run_folder`): a temporary
+    file of a live writer looks the same.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        return []
+    stale = [p for p in directory.iterdir() if _TEMP_RE.match(p.name) and p.is_file()]
+    for path in stale:
+        path.unlink()
+    return stale
+
+
+_TEMP_RE = re.compile(r"^\..+\.[a-z0-9_]{8}(\.[A-Za-z0-9]+)?$")
+"""``.<name>.<8 random characters from mkstemp><ext>``: an unfinished :func:`atomic_write`."""
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: str | None = None) -> Path:
@@ -20,10 +65,12 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: 
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=temp_prefix(path.name),
+                               suffix=suffix if suffix is not None else path.suffix)
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -48,3 +95,22 @@ def _jsonable(value):
     if isinstance(value, Path):
         return str(value)
     raise TypeError(f"cannot write {type(value).__name__} as JSON")
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[IO]:
+    """``open`` a temporary file beside ``path`` for incremental writing; on a clean exit it becomes
+    ``path`` (umask permissions, ``os.replace``); on an exception it is removed and ``path`` is untouched."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=temp_prefix(path.name), suffix=path.suffix)
+    os.close(fd)
+    try:
+        with open(tmp, mode, **kwargs) as f:
+            yield f
+        os.chmod(tmp, 0o666 & ~current_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

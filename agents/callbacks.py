@@ -50,10 +50,12 @@ class HoverEvalCallback(EvalCallback):
     Best model: fewest crashes, then highest mean episode reward; saved as ``best_model.zip`` and
     ``best_vecnormalize.pkl``. ``evaluations.npz`` holds ``timesteps``, ``results`` (episode
     rewards), ``ep_lengths``, ``crashes`` (bool per episode) and ``scenarios`` (name per episode).
+    A resumed run (``start_timesteps`` > 0) keeps the evaluations up to its checkpoint's step and
+    drops those after it (they belong to the continuation that was abandoned), so none repeats.
     """
 
     def __init__(self, eval_env: VecEnv, adapter, eval_seed: int, eval_freq: int, n_envs: int,
-                 out_dir: str, verbose: int = 1):
+                 out_dir: str, verbose: int = 1, start_timesteps: int = 0):
         super().__init__(eval_env, n_eval_episodes=eval_env.num_envs, eval_freq=max(eval_freq // n_envs, 1),
                          best_model_save_path=None, log_path=None, deterministic=True, verbose=0, warn=False)
         self.adapter = adapter
@@ -67,13 +69,12 @@ class HoverEvalCallback(EvalCallback):
         self.eval_time = 0.0
         """Wall time spent evaluating, s."""
         self.npz_path = self.out_dir / "evaluations.npz"
-        if self.npz_path.is_file():  # resuming in the same directory: keep the history and the best
-            with np.load(self.npz_path) as old:
-                if old["scenarios"].tolist() == list(adapter.scenario_names):  # else: a different eval set
-                    self.evaluations_timesteps = old["timesteps"].tolist()
-                    self.evaluations_results = old["results"].tolist()
-                    self.evaluations_length = old["ep_lengths"].tolist()
-                    self.evaluations_crashes = old["crashes"].tolist()
+        if self.npz_path.is_file():  # resuming in the run's own folder: keep the history up to the checkpoint
+            history = load_evaluations(self.npz_path, adapter.scenario_names, start_timesteps)
+            self.evaluations_timesteps = history["timesteps"]
+            self.evaluations_results = history["results"]
+            self.evaluations_length = history["ep_lengths"]
+            self.evaluations_crashes = history["crashes"]
             for res, cr in zip(self.evaluations_results, self.evaluations_crashes):
                 self.best_key = max(self.best_key, (-float(np.sum(cr)), float(np.mean(res))))
 
@@ -134,6 +135,28 @@ class HoverEvalCallback(EvalCallback):
         return self.last_result
 
 
+EVALUATION_KEYS = ("timesteps", "results", "ep_lengths", "crashes")
+
+
+def load_evaluations(path: Path, scenario_names, up_to_timesteps: int) -> dict[str, list]:
+    """The evaluations in ``path`` at steps <= ``up_to_timesteps``, as lists; UserError if unreadable."""
+    from .errors import UserError
+
+    try:
+        with np.load(path, allow_pickle=False) as old:
+            data = {k: old[k] for k in (*EVALUATION_KEYS, "scenarios")}
+    except Exception as e:  # a corrupt zip, a missing key, a pickled array: anything np.load raises
+        raise UserError(f"--resume: cannot read the run's evaluation history {path} ({type(e).__name__}: {e}); "
+                        f"move it away to resume without it") from None
+    n = len(data["timesteps"])
+    if data["scenarios"].tolist() != list(scenario_names) or any(len(data[k]) != n for k in EVALUATION_KEYS) \
+            or (n and data["results"].shape[1:] != (len(scenario_names),)):
+        raise UserError(f"--resume: {path} holds evaluations of other scenarios or another shape "
+                        f"({data['scenarios'].tolist()[:6]}...); move it away to resume without it")
+    keep = data["timesteps"] <= up_to_timesteps
+    return {k: data[k][keep].tolist() for k in EVALUATION_KEYS}
+
+
 def run_episodes(model, venv: VecEnv) -> tuple[list[float], list[int], list[bool]]:
     """One deterministic episode per env of ``venv``: (rewards, lengths, crashed), in env order.
 
@@ -159,27 +182,38 @@ def run_episodes(model, venv: VecEnv) -> tuple[list[float], list[int], list[bool
 
 
 class StopOnSignal(BaseCallback):
-    """Stop training at the next env step after SIGINT (Ctrl-C); a second Ctrl-C raises KeyboardInterrupt.
+    """Stop training at the next env step after SIGINT (Ctrl-C) or SIGTERM (``kill``, ``timeout``, schedulers).
 
-    Use as a context manager around ``model.learn``: it installs the handler and restores the old one.
+    A second signal of the same kind acts at once (KeyboardInterrupt for SIGINT, termination for SIGTERM).
+    Use as a context manager around ``model.learn``: it installs the handlers and restores the old ones.
+    ``signum`` is the signal that stopped the run (None if none).
     """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self, verbose: int = 1):
         super().__init__(verbose)
-        self.requested = False
-        self._previous = None
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
 
     def __enter__(self) -> StopOnSignal:
-        self._previous = signal.signal(signal.SIGINT, self._handle)
+        self._previous = {s: signal.signal(s, self._handle) for s in self.SIGNALS}
         return self
 
     def __exit__(self, *exc) -> None:
-        signal.signal(signal.SIGINT, self._previous)
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
 
     def _handle(self, signum, frame) -> None:
-        self.requested = True
-        signal.signal(signal.SIGINT, signal.default_int_handler)  # a second Ctrl-C interrupts at once
-        print("\nCtrl-C: stopping after this step and saving a checkpoint (Ctrl-C again to abort)",
+        self.signum = signum
+        again = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+        signal.signal(signum, again)  # a second signal acts at once
+        name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+        print(f"\n{name}: stopping after this step and saving a checkpoint ({name} again to abort)",
               file=sys.stderr, flush=True)
 
     def _on_step(self) -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import re
+import zipfile
 from pathlib import Path
 
 from .atomic import atomic_write
@@ -52,15 +53,38 @@ def vecnormalize_path_for(model_path: str | os.PathLike) -> Path:
     return model_path.with_name("vecnormalize.pkl")
 
 
-def latest_checkpoint(run_dir: str | os.PathLike) -> Path | None:
-    """The newest of ``run_dir/model.zip`` and the checkpoint with the most steps, or None if neither exists."""
+def is_complete(model_path: str | os.PathLike) -> bool:
+    """Is ``model_path`` a whole model with its own normaliser?
+
+    The normaliser is saved right after its model, so a kill between the two files leaves the model
+    without one, or (for ``model.zip``, saved again at the end of a resumed run) beside an older one.
+    """
+    model_path = Path(model_path)
+    vn_path = vecnormalize_path_for(model_path)
+    return (model_path.is_file() and zipfile.is_zipfile(model_path) and vn_path.is_file()
+            and vn_path.stat().st_size > 0 and vn_path.stat().st_mtime >= model_path.stat().st_mtime)
+
+
+def run_models(run_dir: str | os.PathLike) -> list[Path]:
+    """``run_dir/model.zip`` and every ``run_dir/checkpoints/*_steps.zip``, newest first (by mtime)."""
     run_dir = Path(run_dir)
-    found = [(int(m["steps"]), p) for p in (run_dir / "checkpoints").glob("*_steps.zip")
-             if (m := _CHECKPOINT_RE.match(p.name))]
-    candidates = [max(found)[1]] if found else []
+    found = [p for p in (run_dir / "checkpoints").glob("*_steps.zip") if _CHECKPOINT_RE.match(p.name)]
     if (run_dir / "model.zip").is_file():
-        candidates.append(run_dir / "model.zip")
-    return max(candidates, key=lambda p: p.stat().st_mtime) if candidates else None
+        found.append(run_dir / "model.zip")
+    return sorted(found, key=lambda p: (p.stat().st_mtime, _steps(p)), reverse=True)
+
+
+def _steps(path: Path) -> int:
+    m = _CHECKPOINT_RE.match(path.name)
+    return int(m["steps"]) if m else -1
+
+
+def latest_checkpoint(run_dir: str | os.PathLike) -> Path | None:
+    """The newest *complete* model of ``run_dir`` (:func:`is_complete`): ``model.zip`` or a checkpoint.
+
+    None if there is none. A half-written newest checkpoint is skipped for the one before it.
+    """
+    return next((p for p in run_models(run_dir) if is_complete(p)), None)
 
 
 def save_checkpoint(model, directory: str | os.PathLike, prefix: str = CHECKPOINT_PREFIX) -> tuple[Path, Path | None]:

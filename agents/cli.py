@@ -10,23 +10,22 @@ are generated from the dataclass by :func:`add_dataclass_arguments` (CleanRL sty
 on the command line overrides the default (or the base config :attr:`Subcommand.base_config` returns).
 
 Errors in user input (unknown scenario or algorithm, bad numbers, a missing or corrupt ``--resume``
-file) print one line on stderr and exit with code 2, never a traceback. Ctrl-C exits with 130.
+file, a run folder that is taken) print one line on stderr and exit with code 2, never a traceback.
+Ctrl-C exits with 130, SIGTERM with 143 (``train`` saves a checkpoint first). Where results go: docs/runs.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from .compare import CompareConfig
-from .config import TrainConfig, field_docs, from_json_dict
+from .config import TrainConfig, field_docs
 from .errors import UserError
 from .evaluate import EvaluateConfig
 from .reproduce import ReproduceConfig
@@ -108,23 +107,16 @@ def config_from_args(cls: type, given: dict[str, Any], base: Any = None) -> Any:
 
 # ---- train ---------------------------------------------------------------------------------------
 def _train_base_config(given: dict[str, Any]) -> TrainConfig:
-    """For ``--resume``: the resumed run's ``config.json`` (if found), so its settings carry over."""
+    """For ``--resume``: the resumed run's ``config.json`` (required), so its settings carry over; the
+    options given then replace fields, and :func:`agents.train.check_resume_changes` refuses those that
+    may not change. A resumed run writes next to its checkpoint and trains ``--timesteps`` more."""
     resume = given.get("resume")
     if not resume:
         return TrainConfig()
-    path = Path(resume)
-    run_dir = path if path.is_dir() else (path.parent.parent if path.parent.name == "checkpoints" else path.parent)
-    config_file = run_dir / "config.json"
-    if not config_file.is_file():
-        return TrainConfig()
-    try:
-        data = json.loads(config_file.read_text())
-        known = {f.name for f in dataclasses.fields(TrainConfig)}
-        base = from_json_dict(TrainConfig, {k: v for k, v in data.items() if k in known})
-    except (ValueError, TypeError) as e:
-        raise UserError(f"--resume: cannot read {config_file}: {e}") from None
-    # a resumed run writes to --out if given, else next to the checkpoint; it trains --timesteps more
-    return dataclasses.replace(base, out=str(run_dir), timesteps=TrainConfig.timesteps)
+    from .train import read_run_config
+
+    run_dir, base = read_run_config(resume)
+    return dataclasses.replace(base, out=str(run_dir), overwrite=False, timesteps=TrainConfig.timesteps)
 
 
 def _run_train(cfg: TrainConfig) -> int:

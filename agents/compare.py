@@ -47,8 +47,11 @@ class CompareConfig:
     """Vehicle flown by every policy: ideal or realistic (quadhover_env.VEHICLES)."""
     bootstrap: int = 2000
     """Bootstrap resamples for the 95 % intervals."""
-    out: str = "runs/compare"
-    """Output directory."""
+    out: str = ""
+    """Output directory. Default runs/compare, or a fresh runs/compare-2, -3, ... if that one holds results (printed);
+    a given one that holds results is refused unless --overwrite."""
+    overwrite: bool = False
+    """Replace the results in --out (all its files are removed first) instead of refusing."""
     plots: bool = True
     """Write the PNG plots."""
 
@@ -103,6 +106,17 @@ def markdown(summary: dict, policies: list[str], episodes: int) -> str:
 
 
 def run(cfg: CompareConfig) -> dict:
+    """Check every field (agents/validation.py: unknown or repeated names too), then run in a claimed folder
+    (agents/run_folder.py: a fresh or --overwrite'd one, locked)."""
+    from .run_folder import claimed_out
+    from .validation import check_config
+
+    check_config(cfg)
+    with claimed_out(cfg, "compare", "runs/compare") as cfg:
+        return _run(cfg)
+
+
+def _run(cfg: CompareConfig) -> dict:
     """Run the comparison and write every output; returns the summary."""
     for scen in cfg.scenarios:
         if scen not in SCENARIOS:

@@ -154,10 +154,14 @@ class TrainConfig:
     effort_penalty: float = W_EFFORT
     """Reward weight on sum_i (a_i - a_hover)^2, the rotor effort (the env's default 0.05). Training only."""
     out: str = ""
-    """Output directory (default runs/<algo>_<scenario>_s<seed>); created if missing."""
+    """Output directory, created if missing; one that holds another run is refused (see --overwrite).
+    Default runs/<algo>_<scenario>_s<seed>, or a fresh runs/<...>-2, -3, ... if that one is taken (printed)."""
     resume: str = ""
     """Continue from this checkpoint (.zip; its VecNormalize statistics are looked up next to it),
-    or from the newest checkpoint in this run directory; the step count continues."""
+    or from the newest complete checkpoint in this run directory; the run continues in its own folder
+    (history appended, step count continued); only training-length, logging and optimiser options may change."""
+    overwrite: bool = False
+    """Replace the run in --out (all its files are removed first) instead of refusing."""
 
     # ---- PPO (also used where they apply to SAC) ----
     n_steps: int = 256

@@ -7,7 +7,10 @@ same initial states and the same gust and turbulence realisations.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
+import json
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -17,7 +20,7 @@ from quadhover_env.rollout import rollout
 from quadhover_env.scenarios import get_scenario
 from quadhover_env.scoring import METRICS, Trajectory, score
 
-from .atomic import atomic_write, atomic_write_json, atomic_write_text
+from .atomic import atomic_open, atomic_write, atomic_write_json
 from .config import parse_vehicle
 from .errors import UserError
 from .policies import make_policy
@@ -37,8 +40,21 @@ class EvaluateConfig:
     """Seed of the first episode."""
     vehicle: str = "ideal"
     """Vehicle flown: ideal or realistic (quadhover_env.VEHICLES); the policy is not told."""
-    out: str = "runs/evaluate"
-    """Output directory: scorecard.csv, scorecard.json, trajectories.npz, config.json."""
+    out: str = ""
+    """Output directory: scorecard.csv, scorecard.json, trajectories.npz, config.json. Default runs/evaluate,
+    or a fresh runs/evaluate-2, -3, ... if that one holds results (printed); a given one that holds results
+    is refused unless --overwrite."""
+    overwrite: bool = False
+    """Replace the results in --out (all its files are removed first) instead of refusing."""
+    save_trajectories: int = 20
+    """Episodes (the first N) whose whole trajectories go to trajectories.npz (0: none); the scorecards
+    cover every episode."""
+    chunk: int = 100
+    """Episodes flown at once (one vector env each batch): memory grows with this (about 0.5 MB per
+    episode of 30 s), not with --episodes; results do not depend on it."""
+
+
+DEFAULT_OUT = "runs/evaluate"
 
 
 def seeds_for(episodes: int, seed: int) -> list[int]:
@@ -101,21 +117,76 @@ def save_trajectory(path: Path, traj: Trajectory) -> None:
     atomic_write(path, write)
 
 
+def slice_trajectory(traj: Trajectory, n: int) -> Trajectory:
+    """The first ``n`` episodes of ``traj``."""
+    per_episode = {f: getattr(traj, f)[:n] for f in ("states", "rotor_speeds", "wind", "length", "termination",
+                                                     "target")}
+    if traj.actions is not None:
+        per_episode["actions"] = traj.actions[:n]
+    if np.ndim(traj.hover_omega):
+        per_episode["hover_omega"] = traj.hover_omega[:n]
+    return dataclasses.replace(traj, **per_episode)
+
+
+def batches(seeds: list[int], chunk: int, first: int = 0) -> list[list[int]]:
+    """``seeds`` in consecutive batches of ``chunk`` (the first one ``max(chunk, first)`` long)."""
+    head = max(chunk, first)
+    return [seeds[:head]] + [seeds[i:i + chunk] for i in range(head, len(seeds), chunk)] if seeds else []
+
+
+def stream_scores(policy, scenario, seeds: list[int], chunk: int, keep_trajectories: int = 0,
+                  **env_kwargs) -> Iterator[tuple[list[int], Trajectory, dict[str, np.ndarray]]]:
+    """(seeds, trajectory, scores) of each batch of :func:`batches`: at most ``max(chunk,
+    keep_trajectories)`` episodes are in memory at once, whatever ``len(seeds)``."""
+    for batch in batches(seeds, chunk, keep_trajectories):
+        traj, scores = evaluate_policy(policy, scenario, batch, **env_kwargs)
+        yield batch, traj, scores
+
+
 def run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:
-    """Evaluate and write the outputs; returns the scores."""
+    """Evaluate into a claimed folder (:mod:`agents.run_folder`) and write the outputs; returns the scores.
+
+    Per-episode results are written batch by batch (:func:`stream_scores`) to temporary files that
+    become ``scorecard.csv`` / ``scorecard.json`` at the end, so memory does not grow with ``episodes``
+    beyond the scores themselves (~200 bytes an episode).
+    """
+    from .run_folder import claimed_out
+    from .validation import check_config
+
+    check_config(cfg)
+    with claimed_out(cfg, "evaluate", DEFAULT_OUT) as cfg:
+        return _run(cfg)
+
+
+def _run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:
     seeds = seeds_for(cfg.episodes, cfg.seed)
-    try:
-        vehicle = parse_vehicle(cfg.vehicle)
-    except ValueError as e:
-        raise UserError(str(e)) from None
+    vehicle = parse_vehicle(cfg.vehicle)
     policy = make_policy(cfg.policy)
-    traj, scores = evaluate_policy(policy, cfg.scenario, seeds, vehicle=vehicle)
     out = Path(cfg.out)
-    rows = scorecard_rows(scores, seeds, policy=cfg.policy, scenario=cfg.scenario)
     atomic_write_json(out / "config.json", asdict(cfg))
-    atomic_write_text(out / "scorecard.csv", rows_to_csv(rows))
-    atomic_write_json(out / "scorecard.json", rows)
-    save_trajectory(out / "trajectories.npz", traj)
+    parts: list[dict[str, np.ndarray]] = []
+    kept: Trajectory | None = None
+    with atomic_open(out / "scorecard.csv", "w", newline="", encoding="utf-8") as csv_file, \
+            atomic_open(out / "scorecard.json", "w", encoding="utf-8") as json_file:
+        writer = None
+        json_file.write("[")
+        for batch, traj, scores in stream_scores(policy, cfg.scenario, seeds, cfg.chunk, cfg.save_trajectories,
+                                                 vehicle=vehicle):
+            rows = scorecard_rows(scores, batch, policy=cfg.policy, scenario=cfg.scenario)
+            if writer is None:
+                writer = csv.DictWriter(csv_file, fieldnames=list(rows[0]))
+                writer.writeheader()
+            writer.writerows(rows)
+            for row in rows:
+                json_file.write(("\n  " if not parts and row is rows[0] else ",\n  ") + json.dumps(row))
+            parts.append({k: np.asarray(v) for k, v in scores.items()})
+            if kept is None and cfg.save_trajectories:
+                kept = slice_trajectory(traj, cfg.save_trajectories)
+            del traj
+        json_file.write("\n]\n")
+    if kept is not None:
+        save_trajectory(out / "trajectories.npz", kept)
+    scores = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     crashed = int(scores["crashed"].sum())
     print(f"{cfg.policy} on {cfg.scenario} ({cfg.vehicle} vehicle): {len(seeds)} episodes, {crashed} crashed; "
           f"IAE median {np.nanmedian(scores['iae']):.3f} m.s; wrote {out}/")

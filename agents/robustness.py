@@ -66,8 +66,11 @@ class RobustnessConfig:
     """Cut every episode at this many steps (0: the scenario's duration); for quick looks."""
     bootstrap: int = 1000
     """Bootstrap resamples for the 95 % intervals."""
-    out: str = "runs/robustness"
-    """Output directory."""
+    out: str = ""
+    """Output directory. Default runs/robustness, or a fresh runs/robustness-2, -3, ... if that one holds results (printed);
+    a given one that holds results is refused unless --overwrite."""
+    overwrite: bool = False
+    """Replace the results in --out (all its files are removed first) instead of refusing."""
     plots: bool = True
     """Write the degradation plots."""
 
@@ -238,6 +241,17 @@ def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbat
 
 
 def run(cfg: RobustnessConfig) -> dict:
+    """Check every field (agents/validation.py: unknown or repeated names too), then run in a claimed folder
+    (agents/run_folder.py: a fresh or --overwrite'd one, locked)."""
+    from .run_folder import claimed_out
+    from .validation import check_config
+
+    check_config(cfg)
+    with claimed_out(cfg, "robustness", "runs/robustness") as cfg:
+        return _run(cfg)
+
+
+def _run(cfg: RobustnessConfig) -> dict:
     """Run the benchmark and write every output; returns the summary."""
     start = time.perf_counter()
     results, rows, grid = run_grid(cfg)

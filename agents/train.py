@@ -54,45 +54,112 @@ EXIT_INTERRUPTED = 130
 """Exit code after Ctrl-C (128 + SIGINT), once the checkpoint is saved."""
 
 
-def validate(cfg: TrainConfig) -> tuple:
-    """Check ``cfg`` before anything heavy is imported; returns the parsed scenarios. Raises UserError."""
-    try:
-        scenarios = parse_scenarios(cfg.scenario)
-    except ValueError as e:
-        raise UserError(str(e)) from None
-    positive = ["timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "torch_threads", "n_eval_episodes",
-                "buffer_size", "train_freq", "gradient_steps"]
-    for name in positive:
-        if getattr(cfg, name) <= 0:
-            raise UserError(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(cfg, name)}")
-    for name in ("eval_freq", "checkpoint_freq", "learning_starts"):
-        if getattr(cfg, name) < 0:
-            raise UserError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(cfg, name)}")
-    if cfg.learning_rate <= 0:
-        raise UserError(f"--learning-rate must be > 0, got {cfg.learning_rate}")
-    if not 0 < cfg.gamma <= 1 or not 0 <= cfg.gae_lambda <= 1:
-        raise UserError(f"--gamma must be in (0, 1] and --gae-lambda in [0, 1], got {cfg.gamma}, {cfg.gae_lambda}")
-    if not cfg.net_arch or min(cfg.net_arch) <= 0:
-        raise UserError(f"--net-arch must be positive layer sizes, got {cfg.net_arch}")
-    try:
-        env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
-    except ValueError as e:
-        raise UserError(str(e)) from None
+EXIT_TERMINATED = 143
+"""Exit code after SIGTERM (128 + SIGTERM), once the checkpoint is saved."""
+
+RESUMABLE = frozenset({
+    "resume", "timesteps", "out", "eval_freq", "checkpoint_freq", "torch_threads", "device", "progress_bar",
+    "verbose", "learning_rate", "n_epochs", "batch_size", "clip_range", "ent_coef", "max_grad_norm",
+    "gradient_steps", "train_freq", "tau",
+})
+"""The TrainConfig fields a ``--resume`` may change: how long and how verbosely it trains, and the optimiser's
+step sizes. Everything else (algorithm, network, envs, reward, seeds, evaluation set) is the run's own."""
+
+
+def validate(cfg: TrainConfig, source: str = "") -> tuple:
+    """Check every field of ``cfg`` (:data:`agents.validation.TRAIN_RULES`) and how they combine, before
+    anything heavy is imported; returns the parsed scenarios. Raises ConfigError (a UserError and a ValueError)."""
+    from .errors import ConfigError
+    from .validation import check_config
+
+    check_config(cfg, source)
+    scenarios = parse_scenarios(cfg.scenario)
+    where = f"{source}: " if source else ""
     if cfg.n_envs < len(scenarios):
-        raise UserError(f"--n-envs {cfg.n_envs} is fewer than the {len(scenarios)} scenarios "
-                         f"({', '.join(s.name for s in scenarios)}); use at least one env per scenario")
+        raise ConfigError(f"{where}--n-envs {cfg.n_envs} is fewer than the {len(scenarios)} scenarios "
+                          f"({', '.join(s.name for s in scenarios)}); use at least one env per scenario")
+    if cfg.algo == "ppo" and cfg.n_steps * cfg.n_envs < 2:
+        raise ConfigError(f"{where}--n-steps x --n-envs must be >= 2 for PPO, got {cfg.n_steps} x {cfg.n_envs}")
+    if cfg.resume and cfg.overwrite:
+        raise ConfigError("--overwrite cannot be combined with --resume (a resumed run continues its own folder)")
     return scenarios
 
 
+def run_dir_of(resume: str | Path) -> Path:
+    """The run folder of a ``--resume`` path: the folder itself, or the one holding the checkpoint."""
+    path = Path(resume)
+    if path.is_dir():
+        return path
+    return path.parent.parent if path.parent.name == "checkpoints" else path.parent
+
+
+def read_run_config(resume: str | Path) -> tuple[Path, TrainConfig]:
+    """(run folder, its TrainConfig) of a ``--resume`` path; UserError if its config.json is missing or bad."""
+    import json
+
+    from .config import from_json_dict
+
+    run_dir = run_dir_of(resume)
+    config_file = run_dir / "config.json"
+    if not Path(resume).exists():
+        raise UserError(f"--resume {resume}: no such file")
+    if not config_file.is_file():
+        raise UserError(f"--resume {resume}: no config.json in {run_dir}, so this is not a run folder of "
+                        "quadhover train (its settings are unknown); resume a run folder or one of its checkpoints")
+    try:
+        data = json.loads(config_file.read_text(encoding="utf-8"))
+        if not isinstance(data, dict) or data.get("config") != "TrainConfig":
+            raise ValueError("not a TrainConfig (no \"config\": \"TrainConfig\")")
+        known = {f.name for f in dataclasses.fields(TrainConfig)}
+        base = from_json_dict(TrainConfig, {k: v for k, v in data.items() if k in known})
+    except (OSError, ValueError, TypeError) as e:
+        raise UserError(f"--resume: cannot read {config_file}: {' '.join(str(e).split())}") from None
+    validate(dataclasses.replace(base, resume="", overwrite=False), source=str(config_file))
+    return run_dir, base
+
+
+def resume_config(resume: str | Path, **changes) -> TrainConfig:
+    """The config to continue the run at ``resume`` with: its config.json, then ``changes``
+    (only :data:`RESUMABLE` fields may differ; see :func:`check_resume_changes`)."""
+    run_dir, base = read_run_config(resume)
+    cfg = dataclasses.replace(base, resume=str(resume), out=str(run_dir), overwrite=False,
+                              timesteps=TrainConfig.timesteps, **changes)
+    check_resume_changes(cfg, base, run_dir)
+    return cfg
+
+
+def check_resume_changes(cfg: TrainConfig, base: TrainConfig, run_dir: Path) -> None:
+    """ConfigError naming the first option that differs from the resumed run's and may not change."""
+    from .errors import ConfigError
+
+    if cfg.out and Path(cfg.out).resolve() != run_dir.resolve():
+        raise ConfigError(f"--out cannot be given with --resume: a resumed run continues in its own folder {run_dir}")
+    for f in dataclasses.fields(TrainConfig):
+        new, old = getattr(cfg, f.name), getattr(base, f.name)
+        if f.name not in RESUMABLE and new != old:
+            shown = ",".join(map(str, old)) if isinstance(old, tuple) else old
+            raise ConfigError(f"--{f.name.replace('_', '-')} cannot change on --resume (the run was trained with "
+                              f"{shown!r}); only {', '.join('--' + n.replace('_', '-') for n in sorted(RESUMABLE - {'resume', 'out'}))} may")
+
+
 def resolve_resume(resume: str) -> tuple[Path, Path]:
-    """(model zip, VecNormalize pickle) to resume from; UserError naming the file if missing or corrupt."""
-    from .checkpoints import latest_checkpoint, vecnormalize_path_for
+    """(model zip, VecNormalize pickle) to resume from; UserError naming the file if missing or corrupt.
+
+    A run folder resumes from its newest *complete* model (model + its normaliser,
+    :func:`agents.checkpoints.latest_checkpoint`); a half-written newest checkpoint is skipped (said on stderr).
+    """
+    from .checkpoints import is_complete, latest_checkpoint, run_models, vecnormalize_path_for
 
     path = Path(resume)
     if path.is_dir():
         found = latest_checkpoint(path)
         if found is None:
-            raise UserError(f"--resume {path}: no checkpoints/*_steps.zip or model.zip in this directory")
+            raise UserError(f"--resume {path}: no complete checkpoint (checkpoints/*_steps.zip or model.zip with "
+                            "its normaliser) in this directory")
+        newest = run_models(path)[0]
+        if newest != found:
+            print(f"quadhover train: the newest checkpoint {newest} is incomplete "
+                  f"(its normaliser is missing or older); resuming from {found}", file=sys.stderr)
         path = found
     if not path.is_file():
         raise UserError(f"--resume {path}: no such file")
@@ -101,6 +168,9 @@ def resolve_resume(resume: str) -> tuple[Path, Path]:
     vn_path = vecnormalize_path_for(path)
     if not vn_path.is_file():
         raise UserError(f"--resume {path}: its VecNormalize statistics {vn_path} are missing")
+    if not is_complete(path):
+        raise UserError(f"--resume {path}: its VecNormalize statistics {vn_path} are older than the model "
+                        "(a save was interrupted); resume the run folder to fall back to its newest complete checkpoint")
     return path, vn_path
 
 
@@ -154,27 +224,88 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
     return train_env, eval_env, eval_adapter
 
 
-def _make_logger(out: Path, verbose: int):
-    from stable_baselines3.common.logger import configure
+def _make_logger(out: Path, verbose: int, start_steps: int = 0):
+    """SB3 logger writing ``progress.csv`` (and TensorBoard if installed); a resumed run appends to the
+    CSV, keeping the rows up to its checkpoint's step (later ones belong to an abandoned continuation)."""
+    from stable_baselines3.common.logger import Logger, make_output_format
 
-    formats = ["csv"]
+    formats = [resumed_csv_format(str(out / "progress.csv"), start_steps)]
     if importlib.util.find_spec("tensorboard") is not None:
-        formats.append("tensorboard")
+        formats.append(make_output_format("tensorboard", str(out)))
     if verbose >= 2:
-        formats.append("stdout")
-    return configure(str(out), formats)
+        formats.append(make_output_format("stdout", str(out)))
+    return Logger(str(out), formats)
+
+
+STEP_COLUMN = "time/total_timesteps"
+
+
+def resumed_csv_format(path: str, keep_up_to: int):
+    """SB3's ``CSVOutputFormat`` on ``path``, already holding the old rows at steps <= ``keep_up_to``."""
+    import csv
+
+    old_lines: list[str] = []
+    p = Path(path)
+    if keep_up_to > 0 and p.is_file():
+        old_lines = p.read_text(encoding="utf-8").splitlines(keepends=True)
+    from stable_baselines3.common.logger import CSVOutputFormat
+
+    fmt = CSVOutputFormat(path)  # opens (truncates) the file
+    if old_lines:
+        header = next(csv.reader([old_lines[0]]))
+        col = header.index(STEP_COLUMN) if STEP_COLUMN in header else None
+        kept = [old_lines[0]]
+        for line in old_lines[1:]:
+            row = next(csv.reader([line]), [])
+            try:
+                if col is not None and row[col] and float(row[col]) > keep_up_to:
+                    continue
+            except (IndexError, ValueError):
+                pass
+            kept.append(line if line.endswith("\n") else line + "\n")
+        fmt.file.write("".join(kept))
+        fmt.file.flush()
+        fmt.keys = header
+    return fmt
 
 
 def _progress_bar_available() -> bool:
     return all(importlib.util.find_spec(m) is not None for m in ("tqdm", "rich"))
 
 
+def _show_progress_bar(cfg: TrainConfig) -> bool:
+    """SB3's bar only where someone watches it: asked for, verbose, and stdout a terminal."""
+    return cfg.progress_bar and cfg.verbose >= 1 and sys.stdout.isatty() and _progress_bar_available()
+
+
 def run_train(cfg: TrainConfig) -> int:
-    """Train as ``cfg`` says; returns the exit code (0 done, 130 interrupted). Raises UserError."""
+    """Train as ``cfg`` says; returns the exit code (0 done, 130 Ctrl-C, 143 SIGTERM). Raises UserError.
+
+    A new run claims its folder (:func:`agents.run_folder.claim`); a resumed one (``cfg.resume``, best
+    built with :func:`resume_config`) continues in its own folder. Either holds the folder's lock to the end.
+    """
+    from .atomic import remove_stale_temp_files
+    from .run_folder import claim, lock_existing
+
     validate(cfg)
-    resume = resolve_resume(cfg.resume) if cfg.resume else None
-    out = Path(cfg.out) if cfg.out else default_out(cfg)
-    cfg = dataclasses.replace(cfg, out=str(out))
+    if cfg.resume:
+        run_dir, base = read_run_config(cfg.resume)
+        check_resume_changes(cfg, base, run_dir)
+        lock = lock_existing(run_dir, f"train --resume {cfg.resume}")
+        out = run_dir
+    else:
+        out, lock = claim(cfg.out, default_out(cfg), "train", cfg.overwrite)
+    try:
+        for folder in (out, out / "checkpoints"):
+            remove_stale_temp_files(folder)
+        resume = resolve_resume(cfg.resume) if cfg.resume else None
+        return _train(dataclasses.replace(cfg, out=str(out)), out, resume)
+    finally:
+        lock.release()
+
+
+def _train(cfg: TrainConfig, out: Path, resume: tuple[Path, Path] | None) -> int:
+    import signal
 
     import torch
     from stable_baselines3 import PPO, SAC
@@ -204,13 +335,12 @@ def run_train(cfg: TrainConfig) -> int:
         train_env, eval_env, eval_adapter = make_envs(cfg, out, data_steps, vn_path)
         model = algo_cls.load(model_path, env=train_env, device=cfg.device, **algo_kwargs(cfg))
         model.set_random_seed(cfg.seed + model.num_timesteps)  # a new, reproducible stream for the new envs
-    model.set_logger(_make_logger(out, cfg.verbose))
     start_steps = model.num_timesteps
+    eval_cb = HoverEvalCallback(eval_env, eval_adapter, cfg.eval_seed, cfg.eval_freq, cfg.n_envs, str(out),
+                                verbose=cfg.verbose, start_timesteps=start_steps) if cfg.eval_freq > 0 else None
+    model.set_logger(_make_logger(out, cfg.verbose, start_steps))
     atomic_write_json(out / "config.json", dict(to_json_dict(cfg), resumed_from=str(resume[0]) if resume else None,
                                                 start_timesteps=start_steps, help=field_docs(TrainConfig)))
-
-    eval_cb = HoverEvalCallback(eval_env, eval_adapter, cfg.eval_seed, cfg.eval_freq, cfg.n_envs, str(out),
-                                verbose=cfg.verbose) if cfg.eval_freq > 0 else None
     callbacks = [AtomicCheckpointCallback(cfg.checkpoint_freq, str(out / "checkpoints"), cfg.n_envs)] \
         if cfg.checkpoint_freq > 0 else []
     if eval_cb is not None:
@@ -221,7 +351,7 @@ def run_train(cfg: TrainConfig) -> int:
     with StopOnSignal() as stop:
         try:
             model.learn(cfg.timesteps, callback=CallbackList([stop, *callbacks]), reset_num_timesteps=False,
-                        progress_bar=cfg.progress_bar and cfg.verbose >= 1 and _progress_bar_available())
+                        progress_bar=_show_progress_bar(cfg))
         except KeyboardInterrupt:  # the second Ctrl-C
             interrupted = True
         interrupted = interrupted or stop.requested
@@ -230,14 +360,15 @@ def run_train(cfg: TrainConfig) -> int:
     trained = model.num_timesteps - start_steps
 
     if interrupted:
+        code = EXIT_TERMINATED if stop.signum == signal.SIGTERM else EXIT_INTERRUPTED
         try:
             model_path, vn_path = save_checkpoint(model, out / "checkpoints")
         except KeyboardInterrupt:
             print("interrupted again while saving: no checkpoint written", file=sys.stderr)
-            return EXIT_INTERRUPTED
+            return code
         print(f"interrupted at {model.num_timesteps:,} steps: checkpoint saved to {model_path} "
               f"(normaliser {vn_path}); continue with: quadhover train --resume {model_path}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return code
 
     evaluated = eval_cb is not None and eval_cb.evaluations_timesteps[-1:] == [model.num_timesteps]
     if eval_cb is not None and not evaluated:
