@@ -141,6 +141,7 @@ def stream_scores(policy, scenario, seeds: list[int], chunk: int, keep_trajector
     for batch in batches(seeds, chunk, keep_trajectories):
         traj, scores = evaluate_policy(policy, scenario, batch, **env_kwargs)
         yield batch, traj, scores
+        del traj, scores  # before the next batch is flown: one batch in memory, not two
 
 
 def run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:

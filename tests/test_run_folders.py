@@ -1,0 +1,217 @@
+"""Run folders you can trust: no two runs mixed, one writer per folder, resume with its whole history,
+the newest complete checkpoint, SIGTERM, and no progress bar off a terminal (docs/runs.md)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.cli import main
+from agents.run_folder import LOCK_NAME, RunLock
+
+TINY = ["--scenario", "hover", "--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1",
+        "--net-arch", "8", "--n-eval-episodes", "1", "--no-progress-bar", "--verbose", "0"]
+"""One rollout = 4 envs x 64 steps = 256 env steps."""
+REPO = Path(__file__).resolve().parents[1]
+PRETRAINED = REPO / "agents" / "pretrained" / "ppo_quadhover.zip"
+
+
+def one_line_error(capsys, code: int, *needles: str) -> str:
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    for needle in needles:
+        assert needle in err, err
+    return err
+
+
+def progress_steps(path: Path) -> list[float]:
+    with open(path) as f:
+        return [float(r["time/total_timesteps"]) for r in csv.DictReader(f) if r.get("time/total_timesteps")]
+
+
+@pytest.fixture(scope="module")
+def trained_run(tmp_path_factory) -> Path:
+    """A 512-step run evaluated and checkpointed every 256 steps (tests copy it before changing it)."""
+    out = tmp_path_factory.mktemp("trained") / "run"
+    assert main(["train", *TINY, "--timesteps", "512", "--eval-freq", "256", "--checkpoint-freq", "256",
+                 "--out", str(out)]) == 0
+    return out
+
+
+def copy_run(run: Path, dest: Path) -> Path:
+    shutil.copytree(run, dest, copy_function=shutil.copy2)  # copy2 keeps the mtimes (which file is newer)
+    return dest
+
+
+def test_an_explicit_out_holding_a_run_is_refused_and_overwrite_replaces_it_whole(trained_run, tmp_path, capsys):
+    out = copy_run(trained_run, tmp_path / "run")
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file() and p.name != LOCK_NAME}
+    code = main(["train", *TINY, "--timesteps", "256", "--eval-freq", "0", "--checkpoint-freq", "0", "--seed", "7",
+                 "--out", str(out)])
+    one_line_error(capsys, code, f"--out {out} already holds a run", "--overwrite")
+    assert {p: p.stat().st_mtime_ns for p in before} == before  # nothing of the old run touched
+
+    code = main(["train", *TINY, "--timesteps", "256", "--eval-freq", "0", "--checkpoint-freq", "0", "--seed", "7",
+                 "--out", str(out), "--overwrite"])
+    assert code == 0
+    # the new run has no evaluations or checkpoints: every file of the old run must be gone, not mixed in
+    left = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.name != LOCK_NAME)
+    assert left == ["config.json", "model.zip", "monitor.csv", "progress.csv", "summary.json", "vecnormalize.pkl"]
+    assert json.loads((out / "config.json").read_text())["seed"] == 7
+
+
+def test_overwrite_never_deletes_a_folder_that_is_not_a_run(tmp_path, capsys):
+    precious = tmp_path / "home"
+    precious.mkdir()
+    (precious / "thesis.tex").write_text("years of work")
+    code = main(["train", *TINY, "--timesteps", "256", "--out", str(precious), "--overwrite"])
+    one_line_error(capsys, code, "not a quadhover run")
+    assert (precious / "thesis.tex").read_text() == "years of work"
+
+
+def test_the_default_out_when_taken_becomes_a_fresh_name(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    taken = tmp_path / "runs" / "ppo_hover_s0"
+    taken.mkdir(parents=True)
+    (taken / "config.json").write_text("{}")
+    (tmp_path / "runs" / "ppo_hover_s0-2").mkdir()  # empty: free
+    code = main(["train", *TINY, "--timesteps", "256", "--eval-freq", "0", "--checkpoint-freq", "0"])
+    assert code == 0
+    assert (tmp_path / "runs" / "ppo_hover_s0-2" / "model.zip").is_file()
+    assert sorted(p.name for p in taken.iterdir()) == ["config.json"]
+    assert "runs/ppo_hover_s0 holds another run; writing to runs/ppo_hover_s0-2" in capsys.readouterr().err
+
+
+def test_result_commands_follow_the_same_rules(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    args = ["evaluate", "--policy", "lqr", "--scenario", "tilted", "--episodes", "1"]
+    assert main([*args, "--out", "ev"]) == 0
+    scorecard = (tmp_path / "ev" / "scorecard.csv").read_text()
+    one_line_error(capsys, main([*args, "--seed", "4", "--out", "ev"]), "--out ev already holds a run", "--overwrite")
+    assert (tmp_path / "ev" / "scorecard.csv").read_text() == scorecard
+    assert main([*args, "--seed", "4", "--out", "ev", "--overwrite"]) == 0
+    assert (tmp_path / "ev" / "scorecard.csv").read_text() != scorecard
+    assert main(args) == 0 and main(args) == 0  # the default out twice
+    assert (tmp_path / "runs" / "evaluate" / "scorecard.csv").is_file()
+    assert (tmp_path / "runs" / "evaluate-2" / "scorecard.csv").is_file()
+    assert "writing to runs/evaluate-2" in capsys.readouterr().err
+
+
+def test_a_second_writer_exits_2_naming_the_holder(trained_run, tmp_path, capsys):
+    out = tmp_path / "busy"
+    with RunLock(out, "train (the test)"):  # flock: a second open file description conflicts even in-process
+        code = main(["train", *TINY, "--timesteps", "256", "--out", str(out)])
+        one_line_error(capsys, code, f"{out} is being written by another process", f"pid {os.getpid()}",
+                       "quadhover train (the test)")
+        run = copy_run(trained_run, tmp_path / "run")
+        with RunLock(run, "train"):
+            one_line_error(capsys, main(["train", "--resume", str(run)]), f"pid {os.getpid()}")
+    assert main(["train", *TINY, "--timesteps", "256", "--eval-freq", "0", "--checkpoint-freq", "0",
+                 "--out", str(out)]) == 0  # free again once the holder is gone
+
+
+def test_resume_appends_history_drops_the_abandoned_steps_and_falls_back_to_a_complete_checkpoint(
+        trained_run, tmp_path):
+    from stable_baselines3 import PPO
+
+    run = copy_run(trained_run, tmp_path / "run")
+    old_progress = (run / "progress.csv").read_text().splitlines()
+    old_progress_at_256 = [line for line, step in zip(old_progress[1:], progress_steps(run / "progress.csv"))
+                           if step <= 256]
+    assert list(np.load(run / "evaluations.npz")["timesteps"]) == [256, 512]
+
+    # as if the run had been killed after 256 steps and its continuation abandoned: resume from the checkpoint
+    assert main(["train", "--resume", str(run / "checkpoints" / "rl_model_256_steps.zip"), "--timesteps", "512",
+                 "--no-progress-bar", "--verbose", "0"]) == 0
+    assert list(np.load(run / "evaluations.npz")["timesteps"]) == [256, 512, 768]  # 512 once, the new one
+    steps = progress_steps(run / "progress.csv")
+    assert steps == sorted(steps) and steps[-1] == 768  # one continuous step counter
+    new_progress = (run / "progress.csv").read_text().splitlines()
+    assert new_progress[1:1 + len(old_progress_at_256)] == old_progress_at_256  # the old rows kept, not truncated
+    assert PPO.load(run / "model.zip", device="cpu").num_timesteps == 768
+
+    # a kill between the two files of a save: the newest checkpoint lost its normaliser, and the final
+    # model.zip is newer than its vecnormalize.pkl; a stale temp file is left over
+    (run / "checkpoints" / "rl_model_vecnormalize_768_steps.pkl").unlink()
+    now = time.time()
+    os.utime(run / "vecnormalize.pkl", (now - 10, now - 10))
+    os.utime(run / "model.zip", (now, now))
+    stale = run / "checkpoints" / ".rl_model_1024_steps.zip.k2j4h1x9.zip"
+    stale.write_bytes(b"half a zip")
+    assert main(["train", "--resume", str(run), "--timesteps", "256", "--eval-freq", "0",
+                 "--no-progress-bar", "--verbose", "0"]) == 0
+    config = json.loads((run / "config.json").read_text())
+    assert config["start_timesteps"] == 512 and config["resumed_from"].endswith("rl_model_512_steps.zip")
+    assert not stale.exists()
+
+
+@pytest.mark.parametrize("args, needles", [
+    (["--net-arch", "32"], ["--net-arch cannot change on --resume", "'8'"]),
+    (["--scenario", "gust"], ["--scenario cannot change on --resume"]),
+    (["--out", "elsewhere"], ["--out cannot be given with --resume"]),
+    (["--overwrite"], ["--overwrite cannot be combined with --resume"]),
+])
+def test_options_that_cannot_change_on_resume_are_refused(trained_run, args, needles, capsys):
+    config_before = (trained_run / "config.json").read_text()
+    one_line_error(capsys, main(["train", "--resume", str(trained_run), *args]), *needles)
+    assert (trained_run / "config.json").read_text() == config_before
+
+
+def test_resume_of_a_model_without_a_run_folder_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    one_line_error(capsys, main(["train", "--resume", str(PRETRAINED)]), "no config.json in", "not a run folder")
+    assert not (tmp_path / "runs").exists()  # nothing trained, nothing replaced
+
+
+@pytest.mark.parametrize("damage, needles", [
+    ("config.json", ["cannot read", "config.json"]),
+    ("config.json:seed", ["config.json: field seed must be an integer in [0, 2147483647], got 'x'"]),
+    ("evaluations.npz", ["cannot read the run's evaluation history", "evaluations.npz"]),
+])
+def test_a_damaged_run_folder_is_a_one_line_error_on_resume(trained_run, tmp_path, damage, needles, capsys):
+    run = copy_run(trained_run, tmp_path / "run")
+    name, _, field = damage.partition(":")
+    if field:
+        data = json.loads((run / name).read_text())
+        data[field] = "x"
+        (run / name).write_text(json.dumps(data))
+    else:
+        (run / name).write_text("{broken")
+    one_line_error(capsys, main(["train", "--resume", str(run), "--timesteps", "256", "--verbose", "0"]), *needles)
+
+
+def test_sigterm_saves_a_checkpoint_and_redirected_output_has_no_progress_bar(tmp_path):
+    out = tmp_path / "term"
+    args = [a for a in TINY if a not in ("--no-progress-bar", "--verbose", "0")]
+    proc = subprocess.Popen([sys.executable, "-m", "agents.cli", "train", *args, "--progress-bar", "--verbose", "1",
+                             "--timesteps", "10000000", "--eval-freq", "0", "--checkpoint-freq", "0",
+                             "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    try:
+        deadline = time.monotonic() + 120
+        progress = out / "progress.csv"
+        while not (progress.is_file() and progress.stat().st_size > 0):  # a rollout has been trained on
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, stderr
+    assert "Traceback" not in stderr and "SIGTERM" in stderr
+    checkpoints = sorted((out / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert len(checkpoints) == 1 and str(checkpoints[0]) in stderr
+    steps = int(checkpoints[0].name.split("_")[2])
+    assert steps >= 256 and (out / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl").is_file()
+    assert stdout == "", stdout  # stdout is a pipe: no progress bar (nor anything else) on it

@@ -1,0 +1,85 @@
+"""Every field of every run configuration is checked up front (agents/validation.py): one line naming the
+field and the valid range, exit 2, no traceback; the Python API raises ValueError."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from agents.cli import main
+from agents.compare import CompareConfig
+from agents.config import TrainConfig
+from agents.errors import ConfigError
+from agents.evaluate import EvaluateConfig
+from agents.robustness import RobustnessConfig
+from agents.validation import RULES, check_config
+
+CONFIGS = (TrainConfig, EvaluateConfig, CompareConfig, RobustnessConfig)
+
+BAD = {
+    "TrainConfig": dict(
+        algo="dqn", scenario="windy", timesteps=0, seed=-1, n_envs=0, vehicle="shiny", randomize="wild",
+        action_history=101, action_rate_penalty=float("nan"), effort_penalty=-1.0, out=5, resume=None,
+        overwrite="yes", n_steps=0, batch_size=1, n_epochs=0, learning_rate=float("nan"), gamma=1.5,
+        gae_lambda=-0.1, clip_range=float("nan"), ent_coef=-0.01, max_grad_norm=-1.0, net_arch=(64, 0),
+        activation="sigmoid", log_std_init=float("nan"), norm_reward=1, buffer_size=0, learning_starts=-1,
+        train_freq=0, gradient_steps=0, tau=0.0, eval_freq=-1, n_eval_episodes=0, eval_seed=2**40,
+        checkpoint_freq=-5, torch_threads=0, device="abc", progress_bar="no", verbose=3),
+    "EvaluateConfig": dict(
+        policy="dqn", scenario="storm", episodes=0, seed=-1, vehicle="shiny", out=5, overwrite="yes",
+        save_trajectories=-1, chunk=0),
+    "CompareConfig": dict(
+        policies=("pid", "pid"), scenarios=(), episodes=1.5, seed=-3, vehicle="shiny", bootstrap=0, out=None,
+        overwrite=1, plots="yes"),
+    "RobustnessConfig": dict(
+        policies=("lqr", "dqn"), scenarios=("hover", "hover"), grid=("nominal", "m**2"), vehicle="shiny",
+        episodes=0, seed=-1, max_steps=-1, bootstrap=0, out=3, overwrite="no", plots=None),
+}
+"""A bad value for every field of every config (the test below checks that none is missing)."""
+
+
+@pytest.mark.parametrize("cls", CONFIGS, ids=lambda c: c.__name__)
+def test_every_field_has_a_rule_and_a_bad_value_here(cls):
+    fields = {f.name for f in dataclasses.fields(cls)}
+    assert set(RULES[cls.__name__]) == fields
+    assert set(BAD[cls.__name__]) == fields
+    check_config(cls())  # the defaults are valid
+
+
+@pytest.mark.parametrize("cls, field", [(cls, f.name) for cls in CONFIGS for f in dataclasses.fields(cls)],
+                         ids=lambda x: x.__name__ if isinstance(x, type) else x)
+def test_each_bad_field_is_named_in_a_value_error(cls, field):
+    cfg = dataclasses.replace(cls(), **{field: BAD[cls.__name__][field]})
+    with pytest.raises(ValueError) as info:
+        check_config(cfg)
+    assert isinstance(info.value, ConfigError)
+    message = str(info.value)
+    assert message.startswith("--" + field.replace("_", "-")), message
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["train", "--seed", "-1"], "--seed must be an integer in [0, 2147483647], got -1"),
+    (["train", "--learning-rate", "nan"], "--learning-rate must be a finite number > 0, got nan"),
+    (["train", "--device", "abc"], "--device must be cpu, cuda, cuda:N, mps or auto, got 'abc'"),
+    (["train", "--log-std-init", "nan"], "--log-std-init must be a finite number in [-20, 5], got nan"),
+    (["train", "--clip-range", "nan"], "--clip-range must be a finite number > 0, got nan"),
+    (["train", "--max-grad-norm", "-1"], "--max-grad-norm must be a finite number > 0, got -1.0"),
+    (["train", "--gamma", "inf"], "--gamma must be a finite number in (0, 1], got inf"),
+    (["train", "--n-steps", "1", "--n-envs", "1", "--scenario", "hover"], "--n-steps x --n-envs must be >= 2"),
+    (["compare", "--policies", "pid,lqr,pid"], "--policies: lists 'pid' more than once"),
+    (["compare", "--scenarios", "hover", "hover"], "--scenarios: lists 'hover' more than once"),
+    (["robustness", "--policies", "pid,pid"], "--policies: lists 'pid' more than once"),
+    (["robustness", "--grid", "nominal,nominal"], "--grid: lists 'nominal' more than once"),
+    (["evaluate", "--chunk", "0"], "--chunk must be an integer in [1, 100000], got 0"),
+    (["evaluate", "--seed", "-2"], "--seed must be an integer in [0, 2147483647], got -2"),
+])
+def test_cli_bad_options_are_one_line_errors(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = main(argv)
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"quadhover {argv[0]}: error: {message}"), err
+    assert not (tmp_path / "runs").exists()  # refused before any folder was made
