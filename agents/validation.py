@@ -75,7 +75,7 @@ def choice(*names: str) -> Rule:
 
 def int_tuple(lo: int = 1) -> Rule:
     def rule(v):
-        ok = (isinstance(v, tuple) and len(v) > 0
+        ok = (isinstance(v, (tuple, list)) and len(v) > 0
               and all(isinstance(x, int) and not isinstance(x, bool) and x >= lo for x in v))
         return None if ok else f"one or more integers >= {lo}"
 
@@ -85,9 +85,9 @@ def int_tuple(lo: int = 1) -> Rule:
 def names_tuple(check_one: Callable[[str], None], what: str) -> Rule:
     """A non-empty tuple of distinct names, each passing ``check_one`` (which raises UserError/ValueError)."""
     def rule(v):
-        if not isinstance(v, tuple) or not v or not all(isinstance(x, str) for x in v):
+        if not isinstance(v, (tuple, list)) or not v or not all(isinstance(x, str) for x in v):
             return f"one or more {what}"
-        repeated = sorted({x for x in v if v.count(x) > 1})
+        repeated = sorted({x for x in v if list(v).count(x) > 1})
         if repeated:
             return f"!lists {', '.join(map(repr, repeated))} more than once; give each one once"
         for x in v:
@@ -275,6 +275,6 @@ def check_config(config: Any, source: str = "") -> None:
 
 
 def _show(value: Any) -> str:
-    if isinstance(value, tuple):
+    if isinstance(value, (tuple, list)):
         return ",".join(map(str, value)) if value else "nothing"
     return repr(value) if isinstance(value, str) else str(value)

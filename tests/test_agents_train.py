@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from agents.cli import build_parser, main
-from agents.config import TrainConfig, field_docs
+from agents.config import TrainConfig, field_docs, to_json_dict
 
 # tiny budgets (CleanRL / SB3 test habit): 4 envs x 64 steps per rollout, an 8-unit network
 TINY = ["--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--net-arch", "8",
@@ -156,10 +156,10 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     (["--algo", "dqn"], "invalid choice: 'dqn' (choose from 'ppo', 'sac')"),
     (["--scenario", "windy"], "unknown scenario 'windy'; valid: hover, gust, cosine_gust, turbulence, tilted, all"),
     (["--scenario", "hover,windy"], "unknown scenario 'windy'"),
-    (["--timesteps", "0"], "--timesteps must be a positive integer, got 0"),
-    (["--timesteps", "-5"], "--timesteps must be a positive integer"),
+    (["--timesteps", "0"], "--timesteps must be an integer >= 1, got 0"),
+    (["--timesteps", "-5"], "--timesteps must be an integer >= 1, got -5"),
     (["--timesteps", "lots"], "not an integer: 'lots'"),
-    (["--n-envs", "0"], "--n-envs must be a positive integer, got 0"),
+    (["--n-envs", "0"], "--n-envs must be an integer in [1, 100000], got 0"),
     (["--n-envs", "3", "--scenario", "all"], "fewer than the 5 scenarios"),
     (["--resume", "no/such/model.zip"], "no/such/model.zip: no such file"),
     (["--resume", "CORRUPT"], "not an SB3 model zip"),
@@ -168,7 +168,7 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     (["--vehicle", "shiny"], "unknown vehicle 'shiny'; valid: ideal, realistic"),
     (["--randomize", "wild"], "unknown randomize 'wild'"),
     (["--randomize", "MISSING.json"], "cannot read"),
-    (["--action-history", "-1"], "--action-history must be an int in [0, 100]"),
+    (["--action-history", "-1"], "--action-history must be an integer in [0, 100], got -1"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     import zipfile
@@ -182,10 +182,15 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     lonely = tmp_path / "lonely" / "model.zip"
     lonely.parent.mkdir()
     lonely.write_bytes(truncated.read_bytes())
+    for run_dir in (tmp_path, lonely.parent):  # run folders (a resume needs the run's config.json)
+        (run_dir / "config.json").write_text(json.dumps(to_json_dict(TrainConfig())))
     files = {"CORRUPT": str(corrupt), "TRUNCATED": str(truncated), "NO_NORMALIZER": str(lonely)}
     args = [files.get(a, a) for a in args]
-    # valid defaults first; the bad option comes last, so it wins
-    result = run_cli("train", *TINY, "--scenario", "hover", "--timesteps", "64", "--out", str(tmp_path / "out"), *args)
+    if "--resume" in args:  # a resumed run takes its settings from its config.json and writes in its own folder
+        result = run_cli("train", *args)
+    else:  # valid defaults first; the bad option comes last, so it wins
+        result = run_cli("train", *TINY, "--scenario", "hover", "--timesteps", "64", "--out", str(tmp_path / "out"),
+                         *args)
     assert result.returncode == 2, result
     assert "Traceback" not in result.stderr
     lines = result.stderr.strip().splitlines()

@@ -68,7 +68,7 @@ def test_reproduce_smoke(tmp_path):
         (["evaluate", "--policy", "dqn"], "unknown policy 'dqn'; valid: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust"),
         (["evaluate", "--scenario", "storm"], "unknown scenario 'storm'; valid names: hover, gust"),
         (["evaluate", "--policy", "missing.zip"], "model file not found: missing.zip"),
-        (["evaluate", "--episodes", "0"], "--episodes must be >= 1"),
+        (["evaluate", "--episodes", "0"], "--episodes must be an integer >= 1, got 0"),
         (["compare", "--policies", "fuzzy", "sac"], "unknown policy 'sac'"),
         (["compare", "--scenarios", "hover", "storm"], "unknown scenario 'storm'"),
         (["evaluate", "--episodes", "many"], "not an integer: 'many'"),

@@ -102,7 +102,7 @@ def test_evaluate_writes_scorecards_and_trajectories(tmp_path):
     assert json.loads((tmp_path / "ev" / "config.json").read_text())["policy"] == "lqr"
     with np.load(tmp_path / "ev" / "trajectories.npz") as data:
         assert data["states"].shape == (2, 3001, 12)
-    assert not list((tmp_path / "ev").glob(".*"))  # no temporary files left behind
+    assert [p.name for p in (tmp_path / "ev").glob(".*")] == [".quadhover.lock"]  # no temporary files left behind
 
 
 def test_compare_writes_table_and_plots(tmp_path):

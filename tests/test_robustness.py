@@ -109,7 +109,7 @@ def test_robustness_batches_equal_separate_runs(tmp_path):
     (["--policies", "nosuch"], "unknown policy"),
     (["--scenarios", "space"], "unknown scenario"),
     (["--vehicle", "shiny"], "unknown vehicle"),
-    (["--grid", "nominal", "nominal"], "twice"),
+    (["--grid", "nominal", "nominal"], "--grid: lists 'nominal' more than once"),
 ])
 def test_robustness_bad_input_is_one_line_exit_2(args, match, capsys, tmp_path):
     assert main(["robustness", "--out", str(tmp_path / "x"), *args]) == 2
