@@ -4,7 +4,10 @@ Pipeline: :class:`~agents.vec_adapter.QuadHoverSB3VecEnv` (all envs stepped by o
 scenario) -> ``VecMonitor`` (``monitor.csv``, with the termination reason of each episode) ->
 ``VecNormalize`` (observations, and rewards if ``norm_reward``) -> the algorithm.
 
-Outputs in ``--out``. Models, normalisers, ``config.json``, ``summary.json`` and ``evaluations.npz``
+Outputs in ``--out``, a folder of its own (never one holding another run: refused, replaced whole with
+``--overwrite``, or a fresh default name), locked while the run writes; ``--resume`` continues a run in its
+own folder with its history whole. Rules: docs/runs.md and :mod:`agents.run_folder`. Ctrl-C and SIGTERM
+save a checkpoint and exit 130 / 143. Models, normalisers, ``config.json``, ``summary.json`` and ``evaluations.npz``
 are written atomically (:mod:`agents.atomic`: a run stopped mid-save never leaves a corrupt file);
 ``monitor.csv`` and ``progress.csv`` are SB3's append-only logs.
 
@@ -18,6 +21,7 @@ are written atomically (:mod:`agents.atomic`: a run stopped mid-save never leave
 | ``monitor.csv`` (``resume_<N>.monitor.csv`` after a resume) | one row per training episode |
 | ``progress.csv`` | SB3's training log (and TensorBoard event files if tensorboard is installed) |
 | ``summary.json`` | steps, wall time, env-steps/s, last evaluation |
+| ``.quadhover.lock`` | the writer's lock (pid, host, start time, command) |
 
 Loading a trained model (plain SB3; nothing from this package is needed but the env)::
 

@@ -215,3 +215,13 @@ def test_sigterm_saves_a_checkpoint_and_redirected_output_has_no_progress_bar(tm
     steps = int(checkpoints[0].name.split("_")[2])
     assert steps >= 256 and (out / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl").is_file()
     assert stdout == "", stdout  # stdout is a pipe: no progress bar (nor anything else) on it
+
+
+def test_resume_config_is_the_python_way_to_continue_a_run(trained_run):
+    from agents.errors import ConfigError
+    from agents.train import resume_config
+
+    cfg = resume_config(trained_run, timesteps=256, learning_rate=1e-4)
+    assert (cfg.out, cfg.timesteps, cfg.learning_rate, cfg.net_arch, cfg.n_envs) == (str(trained_run), 256, 1e-4, (8,), 4)
+    with pytest.raises(ConfigError, match="--n-envs cannot change on --resume"):
+        resume_config(trained_run, n_envs=8)
