@@ -31,6 +31,7 @@ from .errors import UserError
 from .evaluate import EvaluateConfig
 from .reproduce import ReproduceConfig
 from .robustness import RobustnessConfig
+from .sweep import SweepConfig
 
 EXIT_USAGE = 2
 
@@ -161,6 +162,13 @@ def _run_reproduce(cfg) -> int:
     return 0
 
 
+# ---- sweep (agents/sweep) -----------------------------------------------------------------------
+def _run_sweep(cfg) -> int:
+    from .sweep import run
+
+    return run(cfg)
+
+
 @dataclass(frozen=True)
 class Subcommand:
     """A CLI subcommand: its config dataclass, the function running it, a one-line help."""
@@ -182,6 +190,8 @@ SUBCOMMANDS: dict[str, Subcommand] = {
                              "every policy under a grid of vehicle and wind perturbations: table and plots"),
     "reproduce": Subcommand(ReproduceConfig, _run_reproduce,
                             "the paper's hover and gust experiments: Fig 13/14-style plots, paper-vs-ours table"),
+    "sweep": Subcommand(SweepConfig, _run_sweep,
+                        "a grid or Optuna search of train runs on Ray Tune (local or a cluster), rliable-style report"),
 }
 """Subcommand name -> :class:`Subcommand`."""
 

@@ -1,0 +1,332 @@
+"""The sweep specification: what to train (a grid or an Optuna search) and how to score it.
+
+A spec is a YAML or JSON mapping with these keys (every one optional but ``grid`` or ``search``)::
+
+    grid:                 # cartesian product; each value a list (a scalar means a list of one)
+      seed: [0, 1, 2]
+      scenario: [gust]
+      algo: [ppo]
+      learning_rate: [3.0e-4, 1.0e-3]
+    train:                # TrainConfig fields shared by every trial (quadhover train --help)
+      timesteps: 200000
+    search:               # instead of grid: Optuna (through Ray Tune's OptunaSearch)
+      num_samples: 8
+      metric: iae         # a scorecard metric (its IQM over the evaluation episodes) or crash_fraction
+      mode: min
+      seed: 0             # the sampler's seed
+      space:
+        learning_rate: {loguniform: [1.0e-4, 3.0e-3]}
+        n_epochs: {randint: [5, 21]}      # [low, high)
+        clip_range: {uniform: [0.1, 0.3]}
+        activation: {choice: [tanh, relu]}
+    evaluation:           # the standard evaluation of every trial's final model
+      scenarios: [gust]
+      episodes: 10        # episode i seeded seed + i, the same for every trial and baseline
+      seed: 0
+      vehicle: ideal
+      baselines: [fuzzy, pid]
+      metrics: [iae, gust_peak_deviation, crashed]
+
+Grid and search keys are :class:`~agents.config.TrainConfig` fields; ``out``, ``resume``,
+``verbose`` and ``progress_bar`` belong to the sweep, not to a trial. Every check raises ValueError
+naming the key and what is valid, before Ray starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from quadhover_env.scoring import METRICS
+
+from ..config import TrainConfig
+from ..policies import BUILTIN
+
+SPEC_KEYS = ("grid", "train", "search", "evaluation")
+"""Top-level keys of a spec."""
+
+RESERVED = ("out", "resume", "verbose", "progress_bar")
+"""TrainConfig fields the sweep sets itself."""
+
+TRAIN_FIELDS = {f.name: f for f in dataclasses.fields(TrainConfig) if f.name not in RESERVED}
+
+DISTRIBUTIONS = ("uniform", "loguniform", "randint", "choice")
+"""Search-space distributions (ray.tune's of the same names)."""
+
+CRASH_FRACTION = "crash_fraction"
+"""Objective: the fraction of evaluation episodes that crashed."""
+
+LOWER_IS_BETTER = {m.key: m.lower_is_better for m in METRICS}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """How every trial (and every baseline) is scored: the same seeded episodes for all."""
+
+    scenarios: tuple[str, ...] = ("gust",)
+    episodes: int = 10
+    seed: int = 0
+    vehicle: str = "ideal"
+    baselines: tuple[str, ...] = ("fuzzy", "pid")
+    metrics: tuple[str, ...] = ("iae", "gust_peak_deviation", "crashed")
+
+
+@dataclass(frozen=True)
+class Search:
+    """An Optuna search: ``num_samples`` trials, the objective ``metric`` to ``mode``."""
+
+    space: dict[str, dict[str, list]]
+    num_samples: int = 8
+    metric: str = "iae"
+    mode: str = "min"
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated spec (see the module docstring)."""
+
+    grid: dict[str, list] = field(default_factory=dict)
+    train: dict[str, Any] = field(default_factory=dict)
+    search: Search | None = None
+    evaluation: Evaluation = Evaluation()
+
+    def to_json(self) -> dict[str, Any]:
+        return json.loads(json.dumps(dataclasses.asdict(self)))
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One grid point: its stable id (folder name) and the TrainConfig fields it sets."""
+
+    index: int
+    trial_id: str
+    train: dict[str, Any]
+    varying: dict[str, Any]
+    """The grid values of this trial (what tells it from the others)."""
+
+
+def load_spec_file(path: str | Path) -> dict[str, Any]:
+    """Read a YAML (.yml/.yaml) or JSON spec; ValueError naming the file on a missing or unreadable one."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ValueError(f"--spec {path}: cannot read ({e.strerror})") from None
+    try:
+        if path.suffix in (".yml", ".yaml"):
+            import yaml
+
+            data = yaml.safe_load(text)
+        else:
+            data = json.loads(text)
+    except Exception as e:  # yaml.YAMLError or json.JSONDecodeError
+        raise ValueError(f"--spec {path}: not valid {'YAML' if path.suffix != '.json' else 'JSON'}: "
+                         f"{' '.join(str(e).split())}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"--spec {path}: expected a mapping with keys {', '.join(SPEC_KEYS)}")
+    return data
+
+
+def _check_value(where: str, name: str, value: Any) -> Any:
+    """``value`` as the type of TrainConfig field ``name`` (ints accepted for floats, lists for tuples)."""
+    hint = typing.get_type_hints(TrainConfig)[name]
+    f = TRAIN_FIELDS[name]
+    if typing.get_origin(hint) is tuple:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) and not isinstance(v, bool)
+                                                           for v in value):
+            raise ValueError(f"{where}.{name}: expected a list of integers, got {value!r}")
+        return list(value)
+    ok = {bool: lambda v: isinstance(v, bool),
+          int: lambda v: isinstance(v, int) and not isinstance(v, bool),
+          float: lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+          str: lambda v: isinstance(v, str)}[hint](value)
+    if not ok:
+        raise ValueError(f"{where}.{name}: expected {hint.__name__}, got {value!r}")
+    if "choices" in f.metadata and value not in f.metadata["choices"]:
+        raise ValueError(f"{where}.{name}: {value!r} is not one of {', '.join(f.metadata['choices'])}")
+    return float(value) if hint is float else value
+
+
+def _check_name(where: str, name: str) -> None:
+    if name not in TRAIN_FIELDS:
+        hint = f" ({name} is set by the sweep)" if name in RESERVED else ""
+        raise ValueError(f"{where}: unknown key {name!r}{hint}; valid: TrainConfig fields "
+                         f"({', '.join(TRAIN_FIELDS)})")
+
+
+def _check_keys(where: str, data: dict, valid: tuple[str, ...]) -> None:
+    unknown = sorted(set(data) - set(valid))
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r}; valid: {', '.join(valid)}")
+
+
+def _as_list(value: Any) -> list:
+    return list(value) if isinstance(value, (list, tuple)) else [value]
+
+
+def parse_grid(data: Any) -> dict[str, list]:
+    if not isinstance(data, dict):
+        raise ValueError(f"grid: expected a mapping of TrainConfig field -> list of values, got {data!r}")
+    grid = {}
+    for name, values in data.items():
+        _check_name("grid", name)
+        values = [values] if name == "net_arch" and values and not isinstance(values[0], list) else _as_list(values)
+        if not values:
+            raise ValueError(f"grid.{name}: empty list; give at least one value")
+        grid[name] = [_check_value("grid", name, v) for v in values]
+    return grid
+
+
+def parse_search(data: Any) -> Search:
+    if not isinstance(data, dict):
+        raise ValueError("search: expected a mapping with keys space, num_samples, metric, mode, seed")
+    _check_keys("search", data, ("space", "num_samples", "metric", "mode", "seed"))
+    space = data.get("space")
+    if not isinstance(space, dict) or not space:
+        raise ValueError("search.space: empty; give at least one TrainConfig field -> {distribution: [args]} "
+                         f"(distributions: {', '.join(DISTRIBUTIONS)})")
+    parsed = {}
+    for name, dist in space.items():
+        _check_name("search.space", name)
+        if not isinstance(dist, dict) or len(dist) != 1 or next(iter(dist)) not in DISTRIBUTIONS:
+            raise ValueError(f"search.space.{name}: expected one of {{{', '.join(DISTRIBUTIONS)}: [args]}}, "
+                             f"got {dist!r}")
+        kind, args = next(iter(dist.items()))
+        args = list(args) if isinstance(args, (list, tuple)) else None
+        if kind == "choice":
+            if not args:
+                raise ValueError(f"search.space.{name}.choice: give a non-empty list of values")
+            args = [_check_value(f"search.space.{name}", name, a) for a in args]
+        else:
+            if args is None or len(args) != 2 or not all(isinstance(a, (int, float)) for a in args) \
+                    or not args[0] < args[1] or (kind == "loguniform" and args[0] <= 0):
+                raise ValueError(f"search.space.{name}.{kind}: expected [low, high] with low < high"
+                                 f"{' and low > 0' if kind == 'loguniform' else ''}, got {dist[kind]!r}")
+            if kind == "randint" and not all(isinstance(a, int) for a in args):
+                raise ValueError(f"search.space.{name}.randint: expected integers [low, high), got {args!r}")
+        parsed[name] = {kind: args}
+    search = Search(space=parsed, **{k: data[k] for k in ("num_samples", "metric", "mode", "seed") if k in data})
+    if not isinstance(search.num_samples, int) or search.num_samples < 1:
+        raise ValueError(f"search.num_samples: expected an integer >= 1, got {search.num_samples!r}")
+    objectives = [m.key for m in METRICS if m.lower_is_better is not None] + [CRASH_FRACTION]
+    if search.metric not in objectives:
+        raise ValueError(f"search.metric: unknown {search.metric!r}; valid: {', '.join(objectives)}")
+    if search.mode not in ("min", "max"):
+        raise ValueError(f"search.mode: expected min or max, got {search.mode!r}")
+    return search
+
+
+def parse_evaluation(data: Any) -> Evaluation:
+    from quadhover_env import SCENARIOS, VEHICLES
+
+    if not isinstance(data, dict):
+        raise ValueError("evaluation: expected a mapping")
+    names = tuple(f.name for f in dataclasses.fields(Evaluation))
+    _check_keys("evaluation", data, names)
+    values = {k: tuple(_as_list(v)) if isinstance(getattr(Evaluation, k), tuple) else v for k, v in data.items()}
+    ev = Evaluation(**values)
+    for scen in ev.scenarios:
+        if scen not in SCENARIOS:
+            raise ValueError(f"evaluation.scenarios: unknown {scen!r}; valid: {', '.join(SCENARIOS)}")
+    if not ev.scenarios:
+        raise ValueError("evaluation.scenarios: empty; give at least one scenario")
+    if not isinstance(ev.episodes, int) or ev.episodes < 1:
+        raise ValueError(f"evaluation.episodes: expected an integer >= 1, got {ev.episodes!r}")
+    if not isinstance(ev.seed, int) or ev.seed < 0:
+        raise ValueError(f"evaluation.seed: expected an integer >= 0, got {ev.seed!r}")
+    if ev.vehicle not in VEHICLES:
+        raise ValueError(f"evaluation.vehicle: unknown {ev.vehicle!r}; valid: {', '.join(VEHICLES)}")
+    for b in ev.baselines:
+        if b not in BUILTIN:
+            raise ValueError(f"evaluation.baselines: unknown policy {b!r}; valid: {', '.join(BUILTIN)}")
+    for m in ev.metrics:
+        if LOWER_IS_BETTER.get(m) is None:
+            valid = [k for k, v in LOWER_IS_BETTER.items() if v is not None]
+            raise ValueError(f"evaluation.metrics: {m!r} is not a scorecard metric with a better direction; "
+                             f"valid: {', '.join(valid)}")
+    if not ev.metrics:
+        raise ValueError("evaluation.metrics: empty; give at least one metric")
+    return ev
+
+
+def parse_spec(data: dict[str, Any]) -> SweepSpec:
+    """Validate a spec mapping; ValueError naming the key and what is valid."""
+    if not isinstance(data, dict):
+        raise ValueError(f"spec: expected a mapping with keys {', '.join(SPEC_KEYS)}")
+    _check_keys("spec", data, SPEC_KEYS)
+    grid = parse_grid(data.get("grid", {}))
+    train_data = data.get("train", {}) or {}
+    if not isinstance(train_data, dict):
+        raise ValueError("train: expected a mapping of TrainConfig field -> value")
+    train = {}
+    for name, value in train_data.items():
+        _check_name("train", name)
+        train[name] = _check_value("train", name, value)
+    search = parse_search(data["search"]) if data.get("search") is not None else None
+    if search is not None and grid:
+        raise ValueError("spec: give grid or search, not both (put fixed values under train)")
+    if search is None and not grid:
+        raise ValueError("spec: empty grid; give grid (TrainConfig field -> list of values) or search")
+    if search is not None:
+        both = sorted(set(search.space) & set(train))
+        if both:
+            raise ValueError(f"search.space.{both[0]}: also fixed under train; keep it in one place")
+    evaluation = parse_evaluation(data.get("evaluation", {}) or {})
+    spec = SweepSpec(grid=grid, train=train, search=search, evaluation=evaluation)
+    for trial in grid_trials(spec) if search is None else [TrialSpec(0, "probe", dict(train), {})]:
+        check_train_config(trial.train, f"trial {trial.trial_id}")
+    return spec
+
+
+def check_train_config(values: dict[str, Any], where: str) -> TrainConfig:
+    """The TrainConfig of a trial, checked by ``agents.train.validate``; ValueError naming the trial."""
+    from ..errors import UserError
+    from ..train import validate
+
+    cfg = train_config(values, out="")
+    try:
+        validate(cfg)
+    except UserError as e:
+        raise ValueError(f"{where}: {e}") from None
+    return cfg
+
+
+def train_config(values: dict[str, Any], out: str) -> TrainConfig:
+    """A trial's TrainConfig: quiet, no progress bar, one torch thread unless the spec says otherwise."""
+    base = dict(verbose=0, progress_bar=False, torch_threads=1)
+    base.update({k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+    return TrainConfig(**base, out=out)
+
+
+def _label_value(value: Any) -> str:
+    if isinstance(value, list):
+        return "x".join(map(str, value))
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def grid_trials(spec: SweepSpec) -> list[TrialSpec]:
+    """Every grid point, in a fixed order, each with a folder name that depends only on its values."""
+    names = list(spec.grid)
+    trials = []
+    for index, combo in enumerate(itertools.product(*(spec.grid[n] for n in names))):
+        varying = dict(zip(names, combo))
+        label = ",".join(f"{n}={_label_value(v)}" for n, v in varying.items())
+        safe = "".join(c if c.isalnum() or c in "=,.-_+" else "_" for c in label)
+        trials.append(TrialSpec(index, f"{index:04d}-{safe}"[:120], {**spec.train, **varying}, varying))
+    return trials
+
+
+def spec_from_json(data: dict[str, Any]) -> SweepSpec:
+    """Inverse of :meth:`SweepSpec.to_json` (the sweep folder's ``sweep.json``)."""
+    data = dict(data)
+    if data.get("search") is not None:
+        s = data["search"]
+        data["search"] = {"space": s["space"], "num_samples": s["num_samples"], "metric": s["metric"],
+                          "mode": s["mode"], "seed": s["seed"]}
+    return parse_spec(data)

@@ -1,0 +1,187 @@
+"""One sweep trial: a ``quadhover train`` run, then the standard evaluation of its final model.
+
+A trial works in ``trials/.<id>.partial/`` and renames it to ``trials/<id>/`` when everything is
+written, so ``trials/<id>/result.json`` exists only for a finished trial: that folder is the done
+marker ``--resume`` trusts. A trial that raises writes ``errors/<id>.json`` (type, message,
+traceback) and re-raises, so Ray Tune records it as errored; its partial folder is kept to be
+looked at and is replaced when the trial is run again.
+
+| file in ``trials/<id>/`` | what |
+|------|------|
+| ``trial.json`` | the trial's id, grid values and full TrainConfig |
+| ``train/`` | the ``quadhover train`` run (model.zip, vecnormalize.pkl, config.json, summary.json, ...) |
+| ``scorecard.csv``, ``scorecard.json`` | one row per evaluation episode and scenario (agents.evaluate) |
+| ``result.json`` | objective values, wall times, the Ray node (id, IP) and process that ran it |
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..atomic import atomic_write_json, atomic_write_text
+from .spec import CRASH_FRACTION, Evaluation, train_config
+
+
+def trial_dir(sweep_dir: Path, trial_id: str) -> Path:
+    return Path(sweep_dir) / "trials" / trial_id
+
+
+def partial_dir(sweep_dir: Path, trial_id: str) -> Path:
+    return Path(sweep_dir) / "trials" / f".{trial_id}.partial"
+
+
+def error_file(sweep_dir: Path, trial_id: str) -> Path:
+    return Path(sweep_dir) / "errors" / f"{trial_id}.json"
+
+
+def is_done(sweep_dir: Path, trial_id: str) -> bool:
+    return (trial_dir(sweep_dir, trial_id) / "result.json").is_file()
+
+
+def node_info() -> dict[str, Any]:
+    """Where this code runs: the Ray node id and IP if inside Ray, the host and process id."""
+    info: dict[str, Any] = {"hostname": socket.gethostname(), "pid": os.getpid()}
+    try:
+        import ray
+
+        if ray.is_initialized():
+            ctx = ray.get_runtime_context()
+            info["node_id"] = ctx.get_node_id()
+            info["node_ip"] = ray.util.get_node_ip_address()
+    except ImportError:
+        pass
+    return info
+
+
+def evaluate_model(model_zip: Path, evaluation: Evaluation, labels: dict[str, Any]) -> list[dict]:
+    """The scorecard rows of the model on the evaluation's seeded episodes of every scenario."""
+    from ..policies import make_policy
+
+    return score_policy(make_policy(str(model_zip)), evaluation, labels)
+
+
+def score_policy(policy, evaluation: Evaluation, labels: dict[str, Any]) -> list[dict]:
+    """Scorecard rows (agents.evaluate) of ``policy`` on every evaluation scenario, labelled."""
+    from ..evaluate import evaluate_policy, scorecard_rows, seeds_for
+
+    seeds = seeds_for(evaluation.episodes, evaluation.seed)
+    rows: list[dict] = []
+    for scen in evaluation.scenarios:
+        _, scores = evaluate_policy(policy, scen, seeds, vehicle=evaluation.vehicle)
+        rows += scorecard_rows(scores, seeds, **labels, scenario=scen)
+    return rows
+
+
+def objectives(rows: list[dict], metrics: tuple[str, ...]) -> dict[str, float]:
+    """IQM over the evaluation episodes of each metric (``crashed``: its mean), and the crash fraction.
+
+    A crashed episode counts as +inf in every lower-is-better metric other than ``crashed`` (a crash
+    must never look good, e.g. a short IAE); an infinite IQM is reported as 1e9, which Optuna can rank.
+    """
+    from scipy.stats import trim_mean
+
+    from quadhover_env.scoring import METRICS
+
+    crashed = np.array([r["crashed"] for r in rows], dtype=float)
+    out = {CRASH_FRACTION: float(crashed.mean())}
+    for m in METRICS:
+        if m.lower_is_better is None or (m.key not in metrics and m.key not in ("iae", "gust_peak_deviation")):
+            continue
+        x = np.array([r[m.key] for r in rows], dtype=float)
+        if m.key != "crashed":
+            x = np.where(crashed > 0, np.inf if m.lower_is_better else -np.inf, x)
+        x = x[~np.isnan(x)]
+        with np.errstate(invalid="ignore"):
+            value = float(trim_mean(x, 0.25)) if x.size else float("nan")
+        out[m.key] = float(np.clip(value, -1e9, 1e9)) if not np.isnan(value) else value
+    return out
+
+
+def train_argv(cfg) -> list[str]:
+    """``quadhover train`` options reproducing ``cfg`` (a TrainConfig) exactly."""
+    argv = []
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        flag = "--" + f.name.replace("_", "-")
+        if isinstance(value, bool):
+            argv.append(flag if value else "--no-" + f.name.replace("_", "-"))
+        elif isinstance(value, tuple):
+            argv += [flag, ",".join(map(str, value))]
+        elif f.name == "resume" and not value:
+            continue
+        else:
+            argv += [flag, repr(value) if isinstance(value, float) else str(value)]
+    return argv
+
+
+def train_cli(cfg, log: Path) -> None:
+    """Run ``quadhover train`` in a child process (its own main thread, so Ctrl-C handling and numba work
+    as on the command line); RuntimeError with the last lines of its log if it fails."""
+    cmd = [sys.executable, "-m", "agents.cli", "train", *train_argv(cfg)]
+    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    with open(log, "w") as f:
+        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT, env=env)
+    if code != 0:
+        tail = " | ".join(log.read_text().strip().splitlines()[-3:])
+        raise RuntimeError(f"quadhover train exited with code {code}: {tail}")
+
+
+def run_trial(trial: dict[str, Any]) -> dict[str, Any]:
+    """Train and evaluate one trial (``trial``: ``sweep_dir``, ``trial_id``, ``train``, ``varying``,
+    ``evaluation``); returns its result. Exceptions are recorded in ``errors/<id>.json`` and re-raised."""
+    sweep_dir = Path(trial["sweep_dir"])
+    trial_id = trial["trial_id"]
+    work = partial_dir(sweep_dir, trial_id)
+    try:
+        return _run(trial, sweep_dir, trial_id, work)
+    except BaseException as e:
+        atomic_write_json(error_file(sweep_dir, trial_id), dict(
+            trial_id=trial_id, varying=trial["varying"], error=f"{type(e).__name__}: {e}",
+            traceback=traceback.format_exc(), node=node_info()))
+        raise
+
+
+def _run(trial: dict[str, Any], sweep_dir: Path, trial_id: str, work: Path) -> dict[str, Any]:
+    import torch
+
+    from ..config import to_json_dict
+    from .spec import parse_evaluation
+
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    if work.exists():
+        shutil.rmtree(work)  # an earlier, unfinished attempt of this same trial
+    work.mkdir(parents=True)
+    error_file(sweep_dir, trial_id).unlink(missing_ok=True)
+    evaluation = parse_evaluation(trial["evaluation"])
+    cfg = train_config(trial["train"], out=str(work / "train"))
+    atomic_write_json(work / "trial.json", dict(trial_id=trial_id, varying=trial["varying"],
+                                                train=to_json_dict(cfg), evaluation=trial["evaluation"]))
+    train_cli(cfg, work / "train.log")
+    train_wall = time.perf_counter() - t0
+    rows = evaluate_model(work / "train" / "model.zip", evaluation, {"trial_id": trial_id})
+    from ..evaluate import rows_to_csv
+
+    atomic_write_text(work / "scorecard.csv", rows_to_csv(rows))
+    atomic_write_json(work / "scorecard.json", rows)
+    result = dict(trial_id=trial_id, varying=trial["varying"], **objectives(rows, evaluation.metrics),
+                  train_wall_time_s=round(train_wall, 2), wall_time_s=round(time.perf_counter() - t0, 2),
+                  node=node_info())
+    atomic_write_json(work / "result.json", result)
+    final = trial_dir(sweep_dir, trial_id)
+    if final.exists():  # a concurrent duplicate finished first (e.g. a restored Tune trial): keep that one
+        shutil.rmtree(work)
+    else:
+        os.replace(work, final)
+    return result
