@@ -6,7 +6,8 @@ evaluation scenario, on the same seeded episodes for every policy. The strata of
 the scenarios. In every lower-is-better metric but ``crashed``, a crashed episode counts as +inf
 (worst), so a crash never looks good (e.g. a short IAE); ``crashed`` itself is 0/1.
 
-- IQM: ``scipy.stats.trim_mean(x, 0.25)`` of all the samples (the mean of the middle half).
+- IQM: ``scipy.stats.trim_mean(x, 0.25)`` of all the samples (the mean of the middle half); for
+  ``crashed`` (0/1) the mean, the crash fraction, instead.
 - Stratified bootstrap: each resample draws, in every scenario independently, as many samples as
   it has, with replacement (so every resample keeps each scenario's share); the interval is the
   percentile interval of the resampled statistic (rliable's ``StratifiedBootstrap``, percentile).
@@ -53,16 +54,23 @@ def _interval(boot: np.ndarray, level: float) -> tuple[float, float]:
     return float(np.quantile(boot, alpha, method="lower")), float(np.quantile(boot, 1 - alpha, method="higher"))
 
 
-def iqm_ci(strata: Sequence[np.ndarray], n_boot: int = 2000, seed: int = 0,
-           level: float = 0.95) -> tuple[float, float, float]:
-    """(IQM, low, high) of the pooled samples of ``strata``, stratified percentile bootstrap."""
+def mean(x: np.ndarray, axis: int | None = None) -> np.ndarray | float:
+    """The plain mean (for 0/1 samples such as ``crashed``: the fraction; an IQM of 0/1 is 0 or 1)."""
+    x = np.asarray(x, dtype=float)
+    return float(x.mean()) if axis is None else x.mean(axis=axis)
+
+
+def iqm_ci(strata: Sequence[np.ndarray], n_boot: int = 2000, seed: int = 0, level: float = 0.95,
+           statistic=iqm) -> tuple[float, float, float]:
+    """(IQM, low, high) of the pooled samples of ``strata``, stratified percentile bootstrap
+    (``statistic(x, axis)``: another aggregate, e.g. :func:`mean`)."""
     strata = [np.asarray(s, dtype=float).ravel() for s in strata]
     strata = [s[~np.isnan(s)] for s in strata]
     strata = [s for s in strata if s.size]
     if not strata:
         return float("nan"), float("nan"), float("nan")
-    point = iqm(np.concatenate(strata))
-    boot = iqm(stratified_resamples(strata, n_boot, np.random.default_rng(seed)), axis=1)
+    point = statistic(np.concatenate(strata))
+    boot = statistic(stratified_resamples(strata, n_boot, np.random.default_rng(seed)), axis=1)
     return (point, *_interval(boot, level))
 
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_write, atomic_write_json, atomic_write_text
-from .aggregate import iqm_ci, performance_profile, probability_of_improvement
+from .aggregate import iqm, iqm_ci, mean, performance_profile, probability_of_improvement
 from .spec import LOWER_IS_BETTER, Evaluation
 
 N_TAUS = 41
@@ -57,7 +57,7 @@ def aggregate(policies: dict[str, list[dict]], runs: dict[str, int], evaluation:
         strata = {p: samples(rows, metric, evaluation.scenarios) for p, rows in policies.items()}
         iqms = {}
         for p, s in strata.items():
-            point, low, high = iqm_ci(s, n_boot=n_boot)
+            point, low, high = iqm_ci(s, n_boot=n_boot, statistic=mean if metric == "crashed" else iqm)
             iqms[p] = dict(iqm=point, low=low, high=high, runs=runs[p], samples=int(sum(x.size for x in s)))
         taus = _taus(strata)
         profile = {}
@@ -87,7 +87,8 @@ def _csv(rows: list[dict]) -> str:
     if not rows:
         return ""
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    fields = list(dict.fromkeys(k for r in rows for k in r))  # every column, in first-seen order
+    w = csv.DictWriter(buf, fieldnames=fields, restval="")
     w.writeheader()
     w.writerows(rows)
     return buf.getvalue()
@@ -99,7 +100,8 @@ def markdown(agg: dict, trials: list[dict], errors: list[dict], evaluation: Eval
              f"{', '.join(evaluation.scenarios)}, {evaluation.episodes} episodes each (seeds {evaluation.seed}.."
              f"{evaluation.seed + evaluation.episodes - 1}, the same for every policy), {evaluation.vehicle} vehicle.",
              "", f"IQM over runs x episodes [95 % stratified bootstrap interval, {n_boot} resamples, strata: "
-             "scenarios]; a crashed episode counts as inf in every metric but `crashed` (a fraction).", ""]
+             "scenarios]; a crashed episode counts as inf in every metric but `crashed`, whose column is the crash fraction "
+             "(mean, not IQM).", ""]
     policies = list(next(iter(agg.values()))["iqm"]) if agg else []
     metrics = list(agg)
     lines += ["| policy | runs | " + " | ".join(f"{m} ({'lower' if agg[m]['lower_is_better'] else 'higher'} "

@@ -103,7 +103,10 @@ def objectives(rows: list[dict], metrics: tuple[str, ...]) -> dict[str, float]:
             x = np.where(crashed > 0, np.inf if m.lower_is_better else -np.inf, x)
         x = x[~np.isnan(x)]
         with np.errstate(invalid="ignore"):
-            value = float(trim_mean(x, 0.25)) if x.size else float("nan")
+            if not x.size:
+                value = float("nan")
+            else:
+                value = float(x.mean()) if m.key == "crashed" else float(trim_mean(x, 0.25))
         out[m.key] = float(np.clip(value, -1e9, 1e9)) if not np.isnan(value) else value
     return out
 

@@ -1,0 +1,252 @@
+"""``quadhover sweep``: the spec's checks, the rliable-style estimators against closed forms, and real
+sweeps on Ray (local, failing and resumed, a 2-node cluster on localhost)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from agents.cli import build_parser, config_from_args
+from agents.config import TrainConfig
+from agents.sweep import aggregate as agg
+from agents.sweep.spec import grid_trials, parse_spec, train_config
+from agents.sweep.trial import objectives, train_argv
+
+TINY_TRAIN = dict(scenario="tilted", timesteps=128, n_envs=2, n_steps=32, batch_size=32, n_epochs=1, net_arch=[8],
+                  eval_freq=0, checkpoint_freq=0)
+TINY_EVAL = dict(scenarios=["tilted"], episodes=2, baselines=["pid"], metrics=["iae", "crashed"])
+
+
+# ---- spec ----------------------------------------------------------------------------------------
+def test_grid_is_the_cartesian_product_with_stable_ids():
+    spec = parse_spec({"grid": {"seed": [0, 1, 2], "learning_rate": [3e-4, 1e-3]}, "train": {"n_envs": 5}})
+    trials = grid_trials(spec)
+    assert len(trials) == 6
+    assert {(t.train["seed"], t.train["learning_rate"]) for t in trials} == {(s, lr) for s in (0, 1, 2)
+                                                                           for lr in (3e-4, 1e-3)}
+    assert all(t.train["n_envs"] == 5 for t in trials)
+    assert len({t.trial_id for t in trials}) == 6
+    assert [t.trial_id for t in grid_trials(spec)] == [t.trial_id for t in trials]  # the resume key
+    assert trials[1].trial_id == "0001-seed=0,learning_rate=0.001"
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"grid": {"seed": [0]}, "bogus": 1}, "unknown key 'bogus'"),
+    ({"grid": {"seeds": [0]}}, "grid: unknown key 'seeds'"),
+    ({"grid": {"out": ["x"]}}, "set by the sweep"),
+    ({"grid": {}}, "empty grid"),
+    ({}, "empty grid"),
+    ({"grid": {"seed": []}}, "grid.seed: empty list"),
+    ({"grid": {"learning_rate": ["fast"]}}, "grid.learning_rate: expected float"),
+    ({"grid": {"algo": ["dqn"]}}, "not one of ppo, sac"),
+    ({"grid": {"seed": [0], "n_envs": [1]}, "train": {"scenario": "hover,gust"}}, "trial 0000-seed=0,n_envs=1: --n-envs 1"),
+    ({"grid": {"seed": [0]}, "search": {"space": {"learning_rate": {"loguniform": [1e-4, 1e-3]}}}}, "not both"),
+    ({"search": {"space": {"learning_rate": {"loguniform": [0, 1e-3]}}}}, "low > 0"),
+    ({"search": {"space": {"n_epochs": {"normal": [1, 2]}}}}, "expected one of"),
+    ({"search": {"space": {"n_epochs": {"randint": [5, 20]}}, "metric": "reward"}}, "search.metric: unknown"),
+    ({"grid": {"seed": [0]}, "evaluation": {"scenarios": ["moon"]}}, "evaluation.scenarios: unknown 'moon'"),
+    ({"grid": {"seed": [0]}, "evaluation": {"metrics": ["gust_peak_altitude"]}}, "with a better direction"),
+])
+def test_bad_specs_name_the_key(data, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        parse_spec(data)
+
+
+def test_train_argv_reproduces_the_config_through_the_cli():
+    cfg = train_config({**TINY_TRAIN, "seed": 3, "learning_rate": 1.2345e-4, "norm_reward": False}, out="/tmp/x")
+    args = vars(build_parser().parse_args(["train", *train_argv(cfg)]))
+    args.pop("command")
+    assert config_from_args(TrainConfig, args) == cfg
+
+
+def test_objectives_count_a_crash_as_worst():
+    rows = [dict(iae=0.1, gust_peak_deviation=0.2, crashed=0.0), dict(iae=0.01, gust_peak_deviation=0.0, crashed=1.0),
+            dict(iae=0.3, gust_peak_deviation=0.4, crashed=0.0), dict(iae=0.2, gust_peak_deviation=0.1, crashed=0.0)]
+    out = objectives(rows, ("iae", "crashed"))
+    assert out["crash_fraction"] == 0.25 and out["crashed"] == 0.25
+    assert out["iae"] == pytest.approx(stats.trim_mean([0.1, np.inf, 0.3, 0.2], 0.25)) == pytest.approx(0.25)
+
+
+# ---- estimators (closed forms) -------------------------------------------------------------------
+@pytest.mark.parametrize("n", [4, 5, 7, 10, 33])
+def test_iqm_is_scipy_trim_mean(n):
+    x = np.random.default_rng(n).normal(size=n)
+    assert agg.iqm(x) == pytest.approx(stats.trim_mean(x, 0.25))
+    assert agg.iqm(np.arange(8.0)) == pytest.approx(3.5)  # mean of 2, 3, 4, 5
+
+
+def test_bootstrap_is_stratified():
+    # every stratified resample keeps four 0s and four 10s, so the IQM (of 0 0 10 10 after trimming) never moves;
+    # a pooled bootstrap would mix the two and give a wide interval
+    point, low, high = agg.iqm_ci([np.zeros(4), np.full(4, 10.0)], n_boot=500)
+    assert point == low == high == 5.0
+    rs = agg.stratified_resamples([np.arange(3.0), 100 + np.arange(5.0)], 200, np.random.default_rng(0))
+    assert rs.shape == (200, 8) and (rs[:, :3] < 3).all() and (rs[:, 3:] >= 100).all()
+
+
+def test_iqm_interval_covers_the_mean_of_normal_samples():
+    rng = np.random.default_rng(1)
+    hits = 0
+    for k in range(40):
+        _, low, high = agg.iqm_ci([rng.normal(2.0, 1.0, 200)], n_boot=300, seed=k)
+        hits += low <= 2.0 <= high
+    assert 32 <= hits <= 40  # 95 % nominal: 38 expected, P(hits < 32) ~ 1e-3
+
+
+def test_performance_profile_is_the_empirical_tail():
+    taus = np.array([0.0, 1.0, 2.5, 4.0])
+    assert agg.fraction_reaching(np.array([1.0, 2, 3, 4]), taus, lower_is_better=True).tolist() == [0, .25, .5, 1]
+    assert agg.fraction_reaching(np.array([1.0, 2, 3, 4]), taus, lower_is_better=False).tolist() == [1, .75, .5, 0]
+    frac, low, high = agg.performance_profile([np.array([1.0, 1.0, 1.0])], taus, True, n_boot=50)
+    assert frac.tolist() == low.tolist() == high.tolist() == [0, 1, 1, 1]
+
+
+def test_probability_of_improvement_closed_forms():
+    p = agg.probability_of_improvement
+    assert p([np.array([1.0, 3.0])], [np.array([2.0])], lower_is_better=False)[0] == 0.5
+    assert p([np.array([1.0, 2.0])], [np.array([3.0, 4.0])], lower_is_better=True)[0] == 1.0
+    assert p([np.array([1.0, 2.0])], [np.array([1.0, 2.0])], lower_is_better=True)[0] == 0.5
+    # two strata: the mean of the per-stratum probabilities (1 and 0), not the pooled one
+    assert p([np.array([5.0]), np.array([0.0])], [np.array([1.0]), np.array([9.0])], lower_is_better=False)[0] == 0.5
+    rng = np.random.default_rng(2)
+    x, y = rng.normal(size=30), rng.normal(0.5, size=20)
+    u = stats.mannwhitneyu(x, y).statistic
+    point, low, high = p([x], [y], lower_is_better=False, n_boot=500)
+    assert point == pytest.approx(u / (30 * 20)) and low < point < high
+
+
+# ---- CLI errors (no Ray needed) ------------------------------------------------------------------
+@pytest.mark.parametrize("spec, extra, message", [
+    ({"grid": {"seed": [0]}, "evaluaton": {}}, [], "unknown key 'evaluaton'"),
+    ({"grid": {"seed": []}}, [], "grid.seed: empty list"),
+    ({"grid": {"seed": [0]}}, ["--address", "127.0.0.1:1"], "no Ray cluster reachable"),
+])
+def test_cli_bad_spec_is_one_line_exit_2(tmp_path, spec, extra, message):
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(spec))
+    r = subprocess.run([sys.executable, "-m", "agents.cli", "sweep", "--spec", str(path), "--out",
+                        str(tmp_path / "sw"), *extra], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and message in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "sw").exists()
+
+
+# ---- real sweeps on Ray --------------------------------------------------------------------------
+needs_ray = pytest.mark.skipif(importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna") is None,
+                               reason="the sweep extra (ray[tune], optuna) is not installed")
+
+
+@pytest.fixture(scope="module")
+def ray_session():
+    """One local Ray (2 CPUs) shared by the local sweeps: starting Ray costs ~10 s here."""
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def _write_spec(path, grid, **extra):
+    path.write_text(json.dumps(dict(grid=grid, train=TINY_TRAIN, evaluation=TINY_EVAL, **extra)))
+    return str(path)
+
+
+@needs_ray
+def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_session):
+    from agents.sweep import SweepConfig, run
+    from agents.sweep.trial import run_trial
+
+    def fail_seed_1(trial):
+        if trial["train"]["seed"] == 1:
+            raise RuntimeError("boom in seed 1")
+        return run_trial(trial)
+
+    out = tmp_path / "sw"
+    cfg = SweepConfig(spec=_write_spec(tmp_path / "spec.json", {"seed": [0, 1]}), out=str(out), bootstrap=100)
+    assert run(cfg, trial_fn=fail_seed_1) == 1
+    done = out / "trials" / "0000-seed=0" / "result.json"
+    assert done.is_file() and not (out / "trials" / "0001-seed=1").exists()
+    report = (out / "sweep.md").read_text()
+    assert "1 trials finished, 1 failed" in report and "boom in seed 1" in report
+    for name in ("aggregate.json", "aggregate.csv", "improvement.csv", "profiles.csv", "episodes.csv",
+                 "iqm.png", "profiles.png"):
+        assert (out / name).stat().st_size > 0, name
+    first = done.read_bytes(), done.stat().st_mtime_ns
+
+    # resume: the stored spec; only seed 1 runs (one trial in Tune's second experiment), seed 0 untouched
+    assert run(SweepConfig(out=str(out), resume=True, bootstrap=100)) == 0
+    assert (done.read_bytes(), done.stat().st_mtime_ns) == first
+    tune_trials = [p for p in (out / "tune-2").iterdir() if p.is_dir() and p.name.startswith("trainable")]
+    assert len(tune_trials) == 1
+    result = json.loads((out / "aggregate.json").read_text())
+    assert {t["trial_id"] for t in result["trials"]} == {"0000-seed=0", "0001-seed=1"} and not result["errors"]
+    iqm = result["metrics"]["iae"]["iqm"]
+    assert iqm["ppo"]["runs"] == 2 and iqm["ppo"]["samples"] == 4 and iqm["pid"]["runs"] == 1
+    rows = json.loads((out / "trials" / "0001-seed=1" / "scorecard.json").read_text())
+    pid = json.loads((out / "baselines" / "pid.json").read_text())
+    assert [r["seed"] for r in rows] == [r["seed"] for r in pid] == [0, 1]  # the same seeded episodes
+    probs = {(e["x"], e["y"]): e["p"] for e in result["metrics"]["iae"]["improvement"]}
+    assert probs[("ppo", "pid")] + probs[("pid", "ppo")] == pytest.approx(1.0)
+    assert "0 failed" in (out / "sweep.md").read_text()
+
+
+@needs_ray
+def test_optuna_search_samples_within_the_space(tmp_path, ray_session):
+    """The search plumbing (OptunaSearch, trial ids, objective) with a quick analytic trial in place of training."""
+    from agents.atomic import atomic_write_json
+    from agents.sweep import SweepConfig, run
+    from agents.sweep.trial import trial_dir
+
+    def analytic(trial):
+        lr = trial["train"]["learning_rate"]
+        rows = [dict(trial_id=trial["trial_id"], scenario="tilted", seed=s, iae=abs(np.log10(lr) + 3.5), crashed=0.0)
+                for s in (0, 1)]
+        d = trial_dir(trial["sweep_dir"], trial["trial_id"])
+        result = dict(trial_id=trial["trial_id"], varying=trial["varying"], iae=rows[0]["iae"])
+        atomic_write_json(d / "scorecard.json", rows)
+        atomic_write_json(d / "result.json", result)
+        return result
+
+    path = tmp_path / "search.json"
+    path.write_text(json.dumps(dict(train=TINY_TRAIN, evaluation=TINY_EVAL, search=dict(
+        num_samples=4, metric="iae", mode="min", seed=0, space={"learning_rate": {"loguniform": [1e-5, 1e-2]}}))))
+    out = tmp_path / "sw"
+    assert run(SweepConfig(spec=str(path), out=str(out), bootstrap=50), trial_fn=analytic) == 0
+    trials = json.loads((out / "aggregate.json").read_text())["trials"]
+    assert len(trials) == 4
+    lrs = [t["varying"]["learning_rate"] for t in trials]
+    assert all(1e-5 <= lr <= 1e-2 for lr in lrs) and len(set(lrs)) == 4
+
+
+@needs_ray
+def test_two_node_cluster_runs_trials_on_both_nodes(tmp_path):
+    """A head and a worker node of 1 CPU each on localhost: the two 1-CPU trials land one per node."""
+    import ray
+    from ray.cluster_utils import Cluster
+
+    from agents.sweep import SweepConfig, run
+
+    if ray.is_initialized():
+        ray.shutdown()  # the module's local session, if it ran
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    try:
+        cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        node_ids = {n.node_id for n in cluster.list_all_nodes()}
+        out = tmp_path / "sw"
+        cfg = SweepConfig(spec=_write_spec(tmp_path / "spec.json", {"seed": [0, 1]}), out=str(out),
+                          address=cluster.address, bootstrap=50)
+        assert run(cfg) == 0
+        assert not ray.is_initialized()  # the command disconnected
+        nodes = [json.loads(p.read_text())["node"] for p in sorted((out / "trials").glob("*/result.json"))]
+        assert len(nodes) == 2
+        assert {n["node_id"] for n in nodes} == node_ids and len(node_ids) == 2
+        assert json.loads((out / "sweep.json").read_text())["address"] == cluster.address
+    finally:
+        cluster.shutdown()
