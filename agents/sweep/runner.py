@@ -21,7 +21,8 @@ Sweep folder (``--out``):
 Resuming (``--resume``): a grid trial whose ``trials/<id>/result.json`` exists is not run again;
 failed and unfinished ones are. A search is resumed with ``Tuner.restore`` (finished trials are
 kept, errored ones restarted). A trial that fails is reported in ``sweep.md`` and in the exit code
-(1), and never stops the others.
+(1), and never stops the others; a sweep stopped by Ctrl-C writes the report of what is done and
+exits with 130.
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ from .trial import is_done, run_trial, score_policy
 
 EXIT_TRIAL_FAILED = 1
 """Exit code when the sweep finished but some trial failed (reported in sweep.md)."""
+
+EXIT_INTERRUPTED = 130
+"""Exit code when the sweep was stopped (Ctrl-C) before every trial ran; the report covers those done."""
 
 
 @dataclass
@@ -313,7 +317,13 @@ def run(cfg: SweepConfig, trial_fn: Callable[[dict], dict] = run_trial) -> int:
     from .report import write_report
 
     write_report(out, policies, runs, trials, errors, spec.evaluation, cfg.bootstrap)
+    failed = {e["trial_id"] for e in errors}
+    unfinished = [] if spec.search else [t.trial_id for t in grid_trials(spec)
+                                         if not is_done(out, t.trial_id) and t.trial_id not in failed]
     print(f"sweep: {len(trials)} trials finished, {len(errors)} failed"
-          + (f" ({', '.join(e['trial_id'] for e in errors)})" if errors else "") + f"; wrote {out}/sweep.md",
-          file=sys.stderr)
+          + (f" ({', '.join(e['trial_id'] for e in errors)})" if errors else "")
+          + (f", {len(unfinished)} not run (interrupted): continue with --resume --out {out}" if unfinished else "")
+          + f"; wrote {out}/sweep.md", file=sys.stderr)
+    if unfinished:
+        return EXIT_INTERRUPTED
     return EXIT_TRIAL_FAILED if errors else 0

@@ -128,13 +128,24 @@ def train_argv(cfg) -> list[str]:
     return argv
 
 
+def _die_with_parent() -> None:
+    """In the child: get SIGTERM when the trial's process ends (Linux), so a trial stopped by Ray Tune
+    (Ctrl-C of the sweep, a lost node) never leaves an orphan training run behind."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def train_cli(cfg, log: Path) -> None:
     """Run ``quadhover train`` in a child process (its own main thread, so Ctrl-C handling and numba work
     as on the command line); RuntimeError with the last lines of its log if it fails."""
     cmd = [sys.executable, "-m", "agents.cli", "train", *train_argv(cfg)]
     env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     with open(log, "w") as f:
-        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT, env=env)
+        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT, env=env, preexec_fn=_die_with_parent)
     if code != 0:
         tail = " | ".join(log.read_text().strip().splitlines()[-3:])
         raise RuntimeError(f"quadhover train exited with code {code}: {tail}")
