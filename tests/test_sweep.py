@@ -215,13 +215,14 @@ def test_optuna_search_samples_within_the_space(tmp_path, ray_session):
 
     path = tmp_path / "search.json"
     path.write_text(json.dumps(dict(train=TINY_TRAIN, evaluation=TINY_EVAL, search=dict(
-        num_samples=4, metric="iae", mode="min", seed=0, space={"learning_rate": {"loguniform": [1e-5, 1e-2]}}))))
+        num_samples=3, metric="iae", mode="min", seed=0, space={"learning_rate": {"loguniform": [1e-5, 1e-2]}}))))
     out = tmp_path / "sw"
     assert run(SweepConfig(spec=str(path), out=str(out), bootstrap=50), trial_fn=analytic) == 0
     trials = json.loads((out / "aggregate.json").read_text())["trials"]
-    assert len(trials) == 4
+    assert len(trials) == 3
     lrs = [t["varying"]["learning_rate"] for t in trials]
-    assert all(1e-5 <= lr <= 1e-2 for lr in lrs) and len(set(lrs)) == 4
+    assert all(1e-5 <= lr <= 1e-2 for lr in lrs) and len(set(lrs)) == 3
+    assert all(t["iae"] == pytest.approx(abs(np.log10(t["varying"]["learning_rate"]) + 3.5)) for t in trials)
 
 
 @needs_ray

@@ -142,7 +142,7 @@ def _plots(agg: dict, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     metrics = list(agg)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 0.5 + 0.45 * max(1, len(agg[metrics[0]]["iqm"]))),
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 1.0 + 0.5 * max(1, len(agg[metrics[0]]["iqm"]))),
                              squeeze=False)
     for ax, m in zip(axes[0], metrics):
         pols = list(agg[m]["iqm"])
@@ -153,8 +153,12 @@ def _plots(agg: dict, out: Path) -> None:
                 hi = e["high"] if np.isfinite(e["high"]) else e["iqm"]
                 ax.plot([lo, hi], [i, i], lw=6, alpha=0.5, color=f"C{i}")
                 ax.plot([e["iqm"]], [i], "|", ms=14, color="k")
+            elif np.isinf(e["iqm"]):  # e.g. every episode crashed
+                ax.annotate("inf (crashed)", (1.0, i), xycoords=("axes fraction", "data"), ha="right", va="center",
+                            fontsize=8)
         ax.set_yticks(range(len(pols)), pols)
-        ax.set_title(f"IQM {m}")
+        ax.set_ylim(-0.6, len(pols) - 0.4)
+        ax.set_title("crash fraction" if m == "crashed" else f"IQM {m}")
     fig.tight_layout()
     atomic_write(out / "iqm.png", lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)

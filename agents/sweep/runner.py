@@ -285,12 +285,13 @@ def score_baselines(out: Path, spec: SweepSpec) -> dict[str, list[dict]]:
 def run(cfg: SweepConfig, trial_fn: Callable[[dict], dict] = run_trial) -> int:
     """Run (or resume) the sweep and write its report; returns 0, or 1 if some trial failed. Raises UserError."""
     check_options(cfg)
-    given = build_spec(cfg) if (cfg.spec or cfg.seeds or cfg.scenarios or cfg.algos or not cfg.resume) else None
+    given = build_spec(cfg) if (cfg.spec or cfg.seeds or cfg.scenarios or cfg.algos or cfg.timesteps
+                                or not cfg.resume) else None
     spec_given, name = given if given else (None, "sweep")
     out, spec = prepare_folder(cfg, spec_given, name)
     address = resolve_address(cfg.address)
     try:
-        import ray  # noqa: F401
+        import ray
         from ray import tune  # noqa: F401
     except ImportError:
         raise UserError('quadhover sweep needs Ray Tune: pip install -e ".[sweep]"') from None
@@ -299,8 +300,6 @@ def run(cfg: SweepConfig, trial_fn: Callable[[dict], dict] = run_trial) -> int:
             import optuna  # noqa: F401
         except ImportError:
             raise UserError('a search needs optuna: pip install -e ".[sweep]"') from None
-    import ray
-
     started = _started_ray(address, cfg)
     try:
         atomic_write_json(out / "sweep.json", dict(spec=spec.to_json(), options=asdict(cfg),
