@@ -302,7 +302,8 @@ def test_crash_on_the_last_step_sets_both_flags_in_single_and_vector_env():
     venv.reset(seed=0)
     for _ in range(crash):
         _, _, v_term, v_trunc, info = venv.step(off[None])
-    assert (s_term, s_trunc) == (True, True) == (bool(v_term[0]), bool(v_trunc[0]))
+    assert (s_term, s_trunc) == (True, True), "single env"
+    assert (bool(v_term[0]), bool(v_trunc[0])) == (True, True), "vector env"
     assert info["wind_model"][0] == "none"
 
 
