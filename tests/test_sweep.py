@@ -162,9 +162,9 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     from agents.sweep import SweepConfig, run
     from agents.sweep.trial import run_trial
 
-    def fail_seed_1(trial):
+    def fail_seed_1(trial):  # seed 1's quadhover train refuses its options and exits with 2
         if trial["train"]["seed"] == 1:
-            raise RuntimeError("boom in seed 1")
+            trial = dict(trial, train=dict(trial["train"], n_envs=0))
         return run_trial(trial)
 
     out = tmp_path / "sw"
@@ -173,7 +173,10 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     done = out / "trials" / "0000-seed=0" / "result.json"
     assert done.is_file() and not (out / "trials" / "0001-seed=1").exists()
     report = (out / "sweep.md").read_text()
-    assert "1 trials finished, 1 failed" in report and "boom in seed 1" in report
+    assert "1 trials finished, 1 failed" in report
+    assert "quadhover train exited with code 2" in report and "--n-envs must be a positive integer" in report
+    error = json.loads((out / "errors" / "0001-seed=1.json").read_text())
+    assert "Traceback" in error["traceback"] and error["varying"] == {"seed": 1}
     for name in ("aggregate.json", "aggregate.csv", "improvement.csv", "profiles.csv", "episodes.csv",
                  "iqm.png", "profiles.png"):
         assert (out / name).stat().st_size > 0, name
@@ -193,7 +196,7 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     assert [r["seed"] for r in rows] == [r["seed"] for r in pid] == [0, 1]  # the same seeded episodes
     probs = {(e["x"], e["y"]): e["p"] for e in result["metrics"]["iae"]["improvement"]}
     assert probs[("ppo", "pid")] + probs[("pid", "ppo")] == pytest.approx(1.0)
-    assert "0 failed" in (out / "sweep.md").read_text()
+    assert "0 failed" in (out / "sweep.md").read_text() and not (out / "errors" / "0001-seed=1.json").exists()
 
 
 @needs_ray

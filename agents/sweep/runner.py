@@ -199,8 +199,8 @@ def _search_space(spec: SweepSpec) -> dict[str, Any]:
     return {name: make[kind](*args) for name, d in spec.search.space.items() for kind, args in d.items()}
 
 
-def run_tune(out: Path, spec: SweepSpec, cfg: SweepConfig, trial_fn: Callable[[dict], dict]) -> list[str]:
-    """Run the trials still to do; returns the errors Tune saw for trials that wrote no error file."""
+def run_tune(out: Path, spec: SweepSpec, cfg: SweepConfig, trial_fn: Callable[[dict], dict]) -> list[dict]:
+    """Run the trials still to do; returns the errors Ray Tune saw ({trial_id, error}, one per errored trial)."""
     from ray import tune
 
     evaluation = asdict(spec.evaluation)
@@ -232,7 +232,13 @@ def run_tune(out: Path, spec: SweepSpec, cfg: SweepConfig, trial_fn: Callable[[d
                                tune_config=tune.TuneConfig(search_alg=searcher, num_samples=spec.search.num_samples,
                                                            max_concurrent_trials=cfg.max_concurrent or None))
     grid = tuner.fit()
-    return [f"{r.path}: {type(r.error).__name__}: {r.error}" for r in grid if r.error is not None]
+    errors = []
+    for r in grid:
+        if r.error is not None:
+            trial_id = (r.config or {}).get("trial", {}).get("trial_id") or Path(r.path).name
+            message = str(r.error).strip().splitlines()
+            errors.append(dict(trial_id=trial_id, error=f"{type(r.error).__name__}: {message[-1] if message else ''}"))
+    return errors
 
 
 def policy_label(varying: dict[str, Any], algo: str) -> str:
@@ -241,7 +247,7 @@ def policy_label(varying: dict[str, Any], algo: str) -> str:
     return algo + ("" if not rest else " " + ",".join(f"{k}={v}" for k, v in rest.items()))
 
 
-def collect(out: Path, spec: SweepSpec, tune_errors: list[str]) -> tuple[dict, dict, list, list]:
+def collect(out: Path, spec: SweepSpec, tune_errors: list[dict]) -> tuple[dict, dict, list, list]:
     """(policy -> episode rows, policy -> runs, finished trials, errors) from the sweep folder."""
     policies: dict[str, list[dict]] = {}
     runs: dict[str, int] = {}
@@ -261,8 +267,8 @@ def collect(out: Path, spec: SweepSpec, tune_errors: list[str]) -> tuple[dict, d
         e = json.loads(f.read_text())
         if e["trial_id"] not in ids:
             errors.append(dict(trial_id=e["trial_id"], error=e["error"], varying=e.get("varying", {})))
-    if len(errors) < len(tune_errors):  # e.g. a worker that died before writing its error file
-        errors += [dict(trial_id="(tune)", error=msg) for msg in tune_errors[len(errors):]]
+    # errors Ray Tune saw that left no error file (a worker that died, a trial function raising outside run_trial)
+    errors += [e for e in tune_errors if e["trial_id"] not in ids | {x["trial_id"] for x in errors}]
     return policies, runs, trials, errors
 
 
