@@ -34,6 +34,10 @@ def test_grid_is_the_cartesian_product_with_stable_ids():
     assert len({t.trial_id for t in trials}) == 6
     assert [t.trial_id for t in grid_trials(spec)] == [t.trial_id for t in trials]  # the resume key
     assert trials[1].trial_id == "0001-seed=0,learning_rate=0.001"
+    # net_arch: a list of ints is one architecture, a list of lists several
+    assert [t.train["net_arch"] for t in grid_trials(parse_spec({"grid": {"net_arch": [64, 64]}}))] == [[64, 64]]
+    assert [t.trial_id for t in grid_trials(parse_spec({"grid": {"net_arch": [[8], [16, 16]]}}))] == [
+        "0000-net_arch=8", "0001-net_arch=16x16"]
 
 
 @pytest.mark.parametrize("data, message", [

@@ -176,7 +176,8 @@ def parse_grid(data: Any) -> dict[str, list]:
     grid = {}
     for name, values in data.items():
         _check_name("grid", name)
-        values = [values] if name == "net_arch" and values and not isinstance(values[0], list) else _as_list(values)
+        one_arch = name == "net_arch" and isinstance(values, list) and values and not isinstance(values[0], list)
+        values = [values] if one_arch else _as_list(values)  # net_arch: [64, 64] is one value
         if not values:
             raise ValueError(f"grid.{name}: empty list; give at least one value")
         grid[name] = [_check_value("grid", name, v) for v in values]
