@@ -34,6 +34,10 @@ def test_grid_is_the_cartesian_product_with_stable_ids():
     assert len({t.trial_id for t in trials}) == 6
     assert [t.trial_id for t in grid_trials(spec)] == [t.trial_id for t in trials]  # the resume key
     assert trials[1].trial_id == "0001-seed=0,learning_rate=0.001"
+    # net_arch: a list of ints is one architecture, a list of lists several
+    assert [t.train["net_arch"] for t in grid_trials(parse_spec({"grid": {"net_arch": [64, 64]}}))] == [[64, 64]]
+    assert [t.trial_id for t in grid_trials(parse_spec({"grid": {"net_arch": [[8], [16, 16]]}}))] == [
+        "0000-net_arch=8", "0001-net_arch=16x16"]
 
 
 @pytest.mark.parametrize("data, message", [
@@ -162,9 +166,9 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     from agents.sweep import SweepConfig, run
     from agents.sweep.trial import run_trial
 
-    def fail_seed_1(trial):
+    def fail_seed_1(trial):  # seed 1's quadhover train refuses its options and exits with 2
         if trial["train"]["seed"] == 1:
-            raise RuntimeError("boom in seed 1")
+            trial = dict(trial, train=dict(trial["train"], n_envs=0))
         return run_trial(trial)
 
     out = tmp_path / "sw"
@@ -173,7 +177,10 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     done = out / "trials" / "0000-seed=0" / "result.json"
     assert done.is_file() and not (out / "trials" / "0001-seed=1").exists()
     report = (out / "sweep.md").read_text()
-    assert "1 trials finished, 1 failed" in report and "boom in seed 1" in report
+    assert "1 trials finished, 1 failed" in report
+    assert "quadhover train exited with code 2" in report and "--n-envs must be a positive integer" in report
+    error = json.loads((out / "errors" / "0001-seed=1.json").read_text())
+    assert "Traceback" in error["traceback"] and error["varying"] == {"seed": 1}
     for name in ("aggregate.json", "aggregate.csv", "improvement.csv", "profiles.csv", "episodes.csv",
                  "iqm.png", "profiles.png"):
         assert (out / name).stat().st_size > 0, name
@@ -193,7 +200,7 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     assert [r["seed"] for r in rows] == [r["seed"] for r in pid] == [0, 1]  # the same seeded episodes
     probs = {(e["x"], e["y"]): e["p"] for e in result["metrics"]["iae"]["improvement"]}
     assert probs[("ppo", "pid")] + probs[("pid", "ppo")] == pytest.approx(1.0)
-    assert "0 failed" in (out / "sweep.md").read_text()
+    assert "0 failed" in (out / "sweep.md").read_text() and not (out / "errors" / "0001-seed=1.json").exists()
 
 
 @needs_ray
