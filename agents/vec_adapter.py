@@ -29,12 +29,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from quadhover_env import Scenario
-from quadhover_env.env import vehicle_description, vehicle_info
+from quadhover_env.info import row as info_row, rows as info_rows
 from quadhover_env.vector_env import QuadHoverVectorEnv
 
 from .config import ALL_SCENARIOS, parse_scenarios, split_evenly
@@ -82,9 +81,9 @@ class QuadHoverSB3VecEnv(VecEnv):
     def reset(self) -> VecEnvObs:
         obs = np.empty((self.num_envs, *self.observation_space.shape), dtype=np.float32)
         for venv, sl in zip(self.vector_envs, self.slices):
-            obs[sl] = _reset_keeping_streams(venv, self._seeds[sl])
-            for j in range(sl.stop - sl.start):
-                self.reset_infos[sl.start + j] = _reset_info(venv.sim, j)
+            # a None seed continues that copy's stream, as gym.Env.reset(seed=None) (so DummyVecEnv) does
+            obs[sl], info = venv.reset(seed=list(self._seeds[sl]))
+            self.reset_infos[sl] = [info_row(info, j) for j in range(sl.stop - sl.start)]
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -93,6 +92,10 @@ class QuadHoverSB3VecEnv(VecEnv):
         self._actions = np.asarray(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
+        if len(self.vector_envs) == 1:  # one scenario: the vector env's arrays as they come
+            obs, rewards, terminated, truncated, info = self.vector_envs[0].step(self._actions)
+            dones = terminated | truncated
+            return obs, rewards.astype(np.float32), dones, self._infos(info, dones, terminated, 0)
         n = self.num_envs
         obs = np.empty((n, *self.observation_space.shape), dtype=np.float32)
         rewards = np.empty(n, dtype=np.float32)
@@ -101,14 +104,26 @@ class QuadHoverSB3VecEnv(VecEnv):
         for venv, sl in zip(self.vector_envs, self.slices):
             o, r, terminated, truncated, info = venv.step(self._actions[sl])
             obs[sl], rewards[sl] = o, r
-            done = terminated | truncated
-            dones[sl] = done
-            chunk = _per_env_infos(info, done, truncated & ~terminated, venv.scenario.wind.name)
-            for j in np.flatnonzero(done):
-                chunk[j]["terminal_observation"] = info["final_obs"][j].copy()
-                self.reset_infos[sl.start + j] = _reset_info(venv.sim, j)
-            infos += chunk
+            done = dones[sl] = terminated | truncated
+            infos += self._infos(info, done, terminated, sl.start)
         return obs, rewards, dones, infos
+
+    def _infos(self, info: dict[str, Any], done: np.ndarray, terminated: np.ndarray, start: int) -> list[dict]:
+        """The per-env infos of one vector env's SAME_STEP step (its envs start at index ``start``).
+
+        An env that just ended gets its finished episode's last info (``final_info``), as the single
+        env reports it on its last step, with DummyVecEnv's ``terminal_observation`` and
+        ``TimeLimit.truncated``; its next episode's start goes to ``reset_infos``, as DummyVecEnv does.
+        """
+        infos = info_rows(info)
+        for row in infos:
+            row["TimeLimit.truncated"] = False  # DummyVecEnv's key, in every info
+        for j in np.flatnonzero(done):
+            self.reset_infos[start + j] = info_row(info, j)
+            infos[j] = info_row(info["final_info"], j)
+            infos[j]["terminal_observation"] = info["final_obs"][j]
+            infos[j]["TimeLimit.truncated"] = not terminated[j]
+        return infos
 
     def close(self) -> None:
         for venv in self.vector_envs:
@@ -181,48 +196,3 @@ class QuadHoverSB3VecEnv(VecEnv):
             return [int(indices)]
         return list(indices)
 
-
-def _reset_info(sim, j: int) -> dict[str, Any]:
-    """The single env's reset info of copy j: its info and the vehicle of its new episode."""
-    return dict(vehicle_info(sim, j), vehicle=vehicle_description(sim, j))
-
-
-def _reset_keeping_streams(venv: QuadHoverVectorEnv, seeds: Sequence[int | None]) -> np.ndarray:
-    """Reset every copy of ``venv``: copy j reseeded with ``seeds[j]``, or on its own generator if None.
-
-    ``QuadHoverVectorEnv.reset(seed=[..., None, ...])`` would give a None copy a fresh, unseeded
-    generator; ``gym.Env.reset(seed=None)`` (and so ``DummyVecEnv``) keeps drawing from the old one,
-    which is what SB3 relies on for reproducible runs. So the seeded generators are put into the
-    vector env's list and its simulator is reset directly.
-    """
-    if all(s is not None for s in seeds):
-        obs, _ = venv.reset(seed=[int(s) for s in seeds])
-        return obs
-    rngs = venv.np_random_list  # the live list
-    for j, s in enumerate(seeds):
-        if s is not None:
-            rngs[j] = seeding.np_random(int(s))[0]
-    venv.sim.reset(np.arange(venv.num_envs), rngs)
-    return venv.sim.observation()
-
-
-def _per_env_infos(info: dict[str, Any], done: np.ndarray, time_limit: np.ndarray, wind_model: str) -> list[dict]:
-    """The single env's ``info`` of each copy (plus DummyVecEnv's ``TimeLimit.truncated``) from a vector info.
-
-    For a copy that just ended, its values are those before the autoreset (``final_info``), as the
-    single env reports them on its last step. Python scalars and per-env rows, like the single env's.
-    This runs once per env per step, so it builds each dict as one literal (a profile at 1024 envs
-    had the generic ``dict(zip(keys, values))`` as the largest cost of the adapter).
-    """
-    infos = [
-        {"time": t, "wind": w, "wind_model": wind_model, "rotor_speeds": rs, "altitude": z, "termination": why,
-         "TimeLimit.truncated": tl}
-        for t, w, rs, z, why, tl in zip(info["time"].tolist(), list(info["wind"]), list(info["rotor_speeds"]),
-                                         info["altitude"].tolist(), info["termination"].tolist(), time_limit.tolist())
-    ]
-    final = info.get("final_info")
-    if final is not None:
-        for j in np.flatnonzero(done):
-            infos[j].update(time=float(final["time"][j]), wind=final["wind"][j], rotor_speeds=final["rotor_speeds"][j],
-                            altitude=float(final["altitude"][j]), termination=str(final["termination"][j]))
-    return infos

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces as gym_spaces
 
+from .info import single_info
 from .params import QuadParams
 from .randomization import Randomization
 from .scenarios import DT, Scenario, get_scenario
@@ -111,7 +112,8 @@ class QuadHoverEnv(gym.Env):
     ``info`` holds ``time`` (s), ``wind`` (m/s, world frame), ``wind_model`` (its name),
     ``rotor_speeds`` (the actual, lagged rotor speeds, rad/s), ``altitude`` (the true altitude, m)
     and ``termination`` (reason or ""); at reset also ``vehicle`` (a dict of every number of the
-    vehicle of this episode, see :meth:`~quadhover_env.vehicle.Vehicle.describe`).
+    vehicle of this episode, see :meth:`~quadhover_env.vehicle.Vehicle.describe`). The keys are
+    defined and built by :mod:`quadhover_env.info` (docs/info.md), shared with the vector env.
 
     ## Version History
 
@@ -157,20 +159,17 @@ class QuadHoverEnv(gym.Env):
             self._renderer.clear()
         if self.render_mode is not None:
             self._record()
-        return self.sim.observation()[0], dict(self._info(), vehicle=vehicle_description(self.sim, 0))
+        return self.sim.observation()[0], single_info(self.sim, 0, vehicle=True)
 
     def step(self, action):
         self.sim.step(check_action(action, None))
         code = int(self.sim.code[0])
-        info = self._info(TERMINATION_REASONS[code])
+        info = single_info(self.sim, 0, TERMINATION_REASONS[code])
         if self.render_mode is not None:  # keep the history for the altitude trace (matplotlib loads lazily)
             self._record()
         if self.render_mode == "human":
             self.render()
         return self.sim.observation()[0], float(self.sim.reward[0]), code != 0, False, info
-
-    def _info(self, termination: str = "") -> dict[str, Any]:
-        return vehicle_info(self.sim, 0, termination)
 
     def _record(self) -> None:
         if self._renderer is None:
@@ -209,19 +208,3 @@ def make_env(scenario: str | Scenario = "hover", **kwargs) -> gym.Env:
     env = QuadHoverEnv(scenario=scenario, **kwargs)
     return gym.wrappers.TimeLimit(env, max_episode_steps=env.scenario.max_episode_steps)
 
-
-def vehicle_description(sim: HoverSimulator, i: int) -> dict[str, float]:
-    """``info["vehicle"]`` at reset: every number of the vehicle copy ``i`` flies this episode."""
-    return sim.vehicle_info(i)
-
-
-def vehicle_info(sim: HoverSimulator, i: int, termination: str = "") -> dict[str, Any]:
-    """The single env's ``info`` for vehicle ``i`` of ``sim`` (also the SB3 adapter's ``reset_infos``)."""
-    return {
-        "time": float(sim.steps[i]) * sim.dt,
-        "wind": sim.wind[i].copy(),
-        "wind_model": sim.scenario.wind.name,
-        "rotor_speeds": sim.rotor_speeds[i].copy(),
-        "altitude": -float(sim.state[i, 2]),
-        "termination": termination,
-    }

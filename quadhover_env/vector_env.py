@@ -19,12 +19,10 @@ from .params import QuadParams
 from .randomization import Randomization
 from .scenarios import Scenario, get_scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
-from .spaces import N_ACTION, TERMINATION_REASONS, observation_bounds
+from .info import STEP_KEYS, VectorInfo
+from .spaces import N_ACTION, observation_bounds
 from .reward import W_EFFORT
 from .vehicle import Vehicle
-
-_REASONS = np.array(TERMINATION_REASONS)
-
 
 class QuadHoverVectorEnv(VectorEnv):
     """Batched ``QuadHover-v0``; ``gym.make_vec("QuadHover-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
@@ -45,13 +43,15 @@ class QuadHoverVectorEnv(VectorEnv):
         num_threads: numba threads for batches of at least ``kernel.PARALLEL_MIN_ENVS`` (1024) copies
             (default None: numba's thread count; 1: serial). Results are identical either way.
 
-    ``info`` per step: ``time`` (N,), ``wind`` (N, 3), ``wind_model`` (N,) str, ``rotor_speeds``
-    (N, 4), ``altitude`` (N,), ``termination`` (N,) str, each with its ``_key`` mask, as Gymnasium's
-    vector envs do. ``truncated`` is set at the time limit even if the copy also crashed then, as
-    Gymnasium's ``TimeLimit`` does for the single env. ``rotor_speeds`` are the actual (lagged)
-    speeds, ``altitude`` the true altitude. ``vehicle`` (a dict of (N,) arrays, one per number of
-    :meth:`~quadhover_env.vehicle.Vehicle.describe`) is in the info of ``reset`` and of every step
-    in which a copy was reset, its mask ``_vehicle`` marking those copies.
+    ``info`` of ``reset`` and of every step (built by :mod:`quadhover_env.info`, docs/info.md):
+    ``time`` (N,), ``wind`` (N, 3), ``wind_model`` (N,) str, ``rotor_speeds`` (N, 4), ``altitude``
+    (N,), ``termination`` (N,) str, each with its ``_key`` mask, as Gymnasium's vector envs do; copy i
+    reports what the single env seeded ``seed + i`` reports. ``vehicle`` (a dict of (N,) arrays, one per
+    number of :meth:`~quadhover_env.vehicle.Vehicle.describe`) is in the info of ``reset`` and of every
+    step in which a copy was reset, its mask ``_vehicle`` marking those copies. Every key of a copy just
+    reset describes its new episode's start (the single env's reset info), in both autoreset modes.
+    ``truncated`` is set at the time limit even if the copy also crashed then, as Gymnasium's
+    ``TimeLimit`` does for the single env.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -97,12 +97,7 @@ class QuadHoverVectorEnv(VectorEnv):
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]
         self._done = np.zeros(n, dtype=bool)
         self._all = np.arange(n)
-        self._mask = np.ones(n, dtype=bool)
-        self._mask.flags.writeable = False  # shared by every info key's "_key" mask (all True)
-        self._wind_model = np.full(n, self.scenario.wind.name)
-        self._wind_model.flags.writeable = False
-        self._no_reason = np.full(n, "", dtype=_REASONS.dtype)
-        self._no_reason.flags.writeable = False  # "termination" while nothing ended (the usual step)
+        self._info = VectorInfo(self.sim)
 
     @property
     def np_random_list(self) -> list[np.random.Generator]:
@@ -122,59 +117,41 @@ class QuadHoverVectorEnv(VectorEnv):
         self._rngs = [rng if s is None else seeding.np_random(s)[0] for s, rng in zip(seeds, self._rngs)]
         self.sim.reset(self._all, self._rngs)
         self._done[:] = False
-        return self.sim.observation(), {"time": self.sim.time, "_time": self._mask,
-                                        "vehicle": self.sim.vehicle_info(), "_vehicle": self._mask}
-
+        return self.sim.observation(), self._info.reset()
 
     def step(self, actions):
         sim = self.sim
         actions = check_action(actions, self.num_envs)
-        pending = np.flatnonzero(self._done) if self.autoreset_mode is AutoresetMode.NEXT_STEP else ()
+        reset = self._done if self.autoreset_mode is AutoresetMode.NEXT_STEP else None  # copies reset this step
+        pending = () if reset is None else np.flatnonzero(reset)
         sim.step(actions)
-        terminated = sim.code != 0
-        truncated = sim.steps >= self.max_episode_steps  # as gymnasium's TimeLimit: also on a crash at the limit
+        code = sim.code.copy()
         reward = sim.reward.copy()
-        info = {
-            "wind": sim.wind.copy(),
-            "rotor_speeds": sim.rotor_speeds.copy(),
-            "altitude": -sim.state[:, 2],
-            "termination": _REASONS[sim.code] if terminated.any() else self._no_reason,
-            "_time": self._mask,
-            "_wind": self._mask,
-            "_rotor_speeds": self._mask,
-            "_altitude": self._mask,
-            "wind_model": self._wind_model,
-            "_termination": self._mask,
-            "_wind_model": self._mask,
-        }
-        done = terminated | truncated
         if len(pending):
             # Gymnasium NEXT_STEP: the copies that ended last step are reset now, ignoring their action.
             sim.reset(pending, [self._rngs[i] for i in pending])
             reward[pending] = 0.0
-            terminated[pending] = truncated[pending] = done[pending] = False
-            if info["termination"] is not self._no_reason:
-                info["termination"][pending] = ""
-        info["time"] = sim.time
-        if len(pending):
-            info["vehicle"], info["_vehicle"] = sim.vehicle_info(rows=pending), self._done.copy()
+            code[pending] = 0
+        terminated = code != 0
+        truncated = sim.steps >= self.max_episode_steps  # as gymnasium's TimeLimit: also on a crash at the limit
+        done = terminated | truncated
         obs = sim.observation()
+        final = None
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
+            # the finished episodes' last observation and info, masked to the copies that ended
+            final_info = self._info.step(code)
+            final_info.update({"_" + key: done.copy() for key in STEP_KEYS})
+            final = {"final_obs": np.where(done[:, None], obs, 0.0).astype(np.float32), "_final_obs": done.copy(),
+                     "final_info": final_info, "_final_info": done.copy()}
             ended = np.flatnonzero(done)
-            info["final_obs"] = np.where(done[:, None], obs, 0.0).astype(np.float32)
-            info["_final_obs"] = done.copy()
-            info["final_info"] = {k: v.copy() for k, v in info.items() if not k.startswith("final")}
-            info["_final_info"] = done.copy()
             sim.reset(ended, [self._rngs[i] for i in ended])
             obs[ended] = sim.observation(ended)
-            info["vehicle"], info["_vehicle"] = sim.vehicle_info(rows=ended), done.copy()
-            # the top-level info of a reset copy describes its new episode, as its obs does
-            info["time"] = sim.time
-            info["altitude"] = -sim.state[:, 2]
-            info["wind"][ended] = sim.wind[ended]
-            info["rotor_speeds"][ended] = sim.rotor_speeds[ended]
-            if info["termination"] is not self._no_reason:
-                info["termination"][ended] = ""
+            code[ended] = 0
+            reset = done
+        # every key of a copy just reset describes its new episode's start, as its obs does
+        info = self._info.step(code, reset)
+        if final is not None:
+            info.update(final)
         self._done = done
         return obs, reward, terminated, truncated, info
 

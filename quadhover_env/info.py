@@ -1,0 +1,119 @@
+"""The info contract: the keys of QuadHover's ``info``, built in one place for every env.
+
+The single env (:class:`~quadhover_env.env.QuadHoverEnv`), the vector env
+(:class:`~quadhover_env.vector_env.QuadHoverVectorEnv`, both autoreset modes) and the SB3 adapter
+(:class:`agents.vec_adapter.QuadHoverSB3VecEnv`) take their ``info`` from the builders here, so a key
+added or changed here changes in all of them (docs/info.md lists them):
+
+| key            | single env   | vector env    | unit  | meaning                                          |
+|----------------|--------------|---------------|-------|--------------------------------------------------|
+| ``time``         | float        | (N,) float64  | s     | time since the episode start                     |
+| ``wind``         | (3,) float64 | (N, 3) float64| m/s   | wind velocity, NED world frame, of the last step  |
+| ``wind_model``   | str          | (N,) str      |       | name of the scenario's wind model                 |
+| ``rotor_speeds`` | (4,) float64 | (N, 4) float64| rad/s | actual (lagged) rotor speeds                     |
+| ``altitude``     | float        | (N,) float64  | m     | true altitude (-z)                                |
+| ``termination``  | str          | (N,) str      |       | why the episode ended (:data:`TERMINATION_REASONS`), "" if it goes on |
+| ``vehicle``      | {name: float}| {name: (N,)}  |       | the vehicle of the episode; at reset only          |
+
+Every key describes one instant. For a vector copy that was just reset (at ``reset``, on the step
+after its end with ``NEXT_STEP`` autoreset, on its last step with ``SAME_STEP``), that instant is its
+new episode's start, exactly the single env's reset info; with ``SAME_STEP`` the finished episode's
+last info is in ``final_info``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .simulator import HoverSimulator
+from .spaces import TERMINATION_REASONS
+from .state import S
+
+STEP_KEYS = ("time", "wind", "wind_model", "rotor_speeds", "altitude", "termination")
+"""The keys of every info (step and reset)."""
+RESET_KEYS = (*STEP_KEYS, "vehicle")
+"""The keys of a reset's info: the step keys and the episode's vehicle."""
+
+_REASONS = np.array(TERMINATION_REASONS)
+
+
+def single_info(sim: HoverSimulator, i: int, termination: str = "", vehicle: bool = False) -> dict[str, Any]:
+    """The single env's ``info`` for copy ``i`` of ``sim``; with ``vehicle`` the reset info (plus ``vehicle``)."""
+    info = {
+        "time": float(sim.steps[i]) * sim.dt,
+        "wind": sim.wind[i].copy(),
+        "wind_model": sim.scenario.wind.name,
+        "rotor_speeds": sim.rotor_speeds[i].copy(),
+        "altitude": -float(sim.state[i, S.Z]),
+        "termination": termination,
+    }
+    if vehicle:
+        info["vehicle"] = sim.vehicle_info(i)
+    return info
+
+
+class VectorInfo:
+    """Builds the vector env's ``info`` dicts (arrays over the N copies, each key with its ``_key`` mask)."""
+
+    def __init__(self, sim: HoverSimulator):
+        n = sim.num_envs
+        self.sim = sim
+        self.all = np.ones(n, dtype=bool)
+        self.all.flags.writeable = False  # the "_key" mask of every key present for all copies
+        self.wind_model = np.full(n, sim.scenario.wind.name)
+        self.wind_model.flags.writeable = False
+        self.no_reason = np.full(n, "", dtype=_REASONS.dtype)
+        self.no_reason.flags.writeable = False  # "termination" while nothing ended (the usual step)
+
+    def step(self, code: np.ndarray, reset: np.ndarray | None = None) -> dict[str, Any]:
+        """Every copy's info as it is now, termination by kernel ``code`` (0: goes on).
+
+        ``reset``: a mask of the copies that were just reset; they get ``vehicle`` (masked by
+        ``_vehicle``), so their info is the single env's reset info.
+        """
+        sim = self.sim
+        info = {
+            "time": sim.time,
+            "wind": sim.wind.copy(),
+            "wind_model": self.wind_model,
+            "rotor_speeds": sim.rotor_speeds.copy(),
+            "altitude": -sim.state[:, S.Z],
+            "termination": _REASONS[code] if code.any() else self.no_reason,
+        }
+        for key in STEP_KEYS:
+            info["_" + key] = self.all
+        if reset is not None and reset.any():
+            info["vehicle"] = sim.vehicle_info(rows=np.flatnonzero(reset))
+            info["_vehicle"] = reset.copy()
+        return info
+
+    def reset(self) -> dict[str, Any]:
+        """The info of ``reset()``: every copy at its episode start, with its vehicle."""
+        info = self.step(np.zeros(self.sim.num_envs, dtype=np.int64))
+        info["vehicle"], info["_vehicle"] = self.sim.vehicle_info(), self.all
+        return info
+
+
+def row(info: dict[str, Any], j: int) -> dict[str, Any]:
+    """Copy ``j``'s info from a vector info, with the single env's types (``vehicle`` if copy j has one)."""
+    out = {"time": float(info["time"][j]), "wind": info["wind"][j].copy(), "wind_model": str(info["wind_model"][j]),
+           "rotor_speeds": info["rotor_speeds"][j].copy(), "altitude": float(info["altitude"][j]),
+           "termination": str(info["termination"][j])}
+    if "vehicle" in info and info["_vehicle"][j]:
+        out["vehicle"] = {k: float(v[j]) for k, v in info["vehicle"].items()}
+    return out
+
+
+def rows(info: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every copy's step info from a vector info (the step keys only), as :func:`row` gives it.
+
+    This runs once per vector step in training, so it converts each column once and builds each
+    dict as one literal (no per-key indexing).
+    """
+    return [
+        {"time": t, "wind": w, "wind_model": m, "rotor_speeds": rs, "altitude": z, "termination": why}
+        for t, w, m, rs, z, why in zip(info["time"].tolist(), info["wind"], info["wind_model"].tolist(),
+                                       info["rotor_speeds"], info["altitude"].tolist(), info["termination"].tolist())
+    ]

@@ -1,0 +1,104 @@
+"""The info contract (quadhover_env/info.py): vector copy i's info is the single env's, key for key, at every step."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import quadhover_env  # noqa: F401  (registers QuadHover-v0)
+from quadhover_env import QuadHoverVectorEnv, QuadParams, get_scenario
+from quadhover_env.info import RESET_KEYS, STEP_KEYS
+from quadhover_env.spaces import omega_to_action
+
+HOVER = float(omega_to_action(QuadParams().hover_omega, QuadParams().max_omega))
+SHORT_TURBULENCE = dataclasses.replace(get_scenario("turbulence"), name="short_turbulence", duration=0.25,
+                                       start_position=(-1.0, 0.0, -1.0), start_tilt=0.3)
+"""25 steps, airborne, random tilt and Dryden wind: time limits, crashes and resets come fast, and the
+start state, the wind and (randomised) the vehicle differ from episode to episode."""
+
+
+def copy_info(info: dict, i: int) -> dict:
+    """Copy i's info in a vector info, read through the masks the way Gymnasium defines them."""
+    out = {}
+    for key, value in info.items():
+        if key.startswith("_") or key.startswith("final_") or not info["_" + key][i]:
+            continue
+        out[key] = {k: v[i] for k, v in value.items()} if isinstance(value, dict) else value[i]
+    return out
+
+
+def assert_same_info(vector_info: dict, single_info: dict, where: str) -> None:
+    assert set(vector_info) == set(single_info), (where, set(vector_info) ^ set(single_info))
+    for key, expected in single_info.items():
+        if key == "vehicle":
+            assert vector_info[key] == expected, where
+        else:
+            np.testing.assert_array_equal(vector_info[key], expected, err_msg=f"info[{key!r}], {where}")
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_vector_copy_infos_equal_single_env_infos_through_resets(mode):
+    n, steps, seed = 4, 120, 21
+    venv = QuadHoverVectorEnv(n, SHORT_TURBULENCE, autoreset_mode=mode, randomize="realistic")
+    singles = [gym.make("QuadHover-v0", scenario=SHORT_TURBULENCE, randomize="realistic") for _ in range(n)]
+    vobs, vinfo = venv.reset(seed=seed)
+    for i, env in enumerate(singles):
+        obs, info = env.reset(seed=seed + i)
+        assert set(info) == set(RESET_KEYS)
+        np.testing.assert_array_equal(vobs[i], obs)
+        assert_same_info(copy_info(vinfo, i), info, f"reset, copy {i}")
+    rng = np.random.default_rng(3)
+    pending = np.zeros(n, dtype=bool)  # NEXT_STEP: copies whose episode ended on the previous step
+    resets = crashes = 0
+    for t in range(steps):
+        actions = np.clip(HOVER + rng.normal(0.0, 0.2, (n, 4)), -1, 1)
+        actions[0, [0, 2]] = (0.5, -0.5)  # copy 0 rolls over: crash after crash
+        vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
+        for i, env in enumerate(singles):
+            where = f"step {t}, copy {i}, {mode}"
+            if pending[i]:  # NEXT_STEP: this step is the copy's reset (its action is ignored)
+                obs, info = env.reset()
+                np.testing.assert_array_equal(vobs[i], obs, err_msg=where)
+                assert (vrew[i], vterm[i], vtrunc[i]) == (0.0, False, False), where
+                assert_same_info(copy_info(vinfo, i), info, where)  # the new episode's start, every key
+                pending[i] = False
+                resets += 1
+                continue
+            obs, reward, terminated, truncated, info = env.step(actions[i])
+            assert set(info) == set(STEP_KEYS)
+            assert (vrew[i], vterm[i], vtrunc[i]) == (reward, terminated, truncated), where
+            crashes += terminated
+            if not (terminated or truncated):
+                np.testing.assert_array_equal(vobs[i], obs, err_msg=where)
+                assert_same_info(copy_info(vinfo, i), info, where)
+            elif mode == "NextStep":
+                np.testing.assert_array_equal(vobs[i], obs, err_msg=where)
+                assert_same_info(copy_info(vinfo, i), info, where)  # the last step, as the single env's
+                pending[i] = True
+            else:  # SAME_STEP: the last step in final_obs / final_info, the new episode's start on top
+                assert vinfo["_final_obs"][i] and vinfo["_final_info"][i], where
+                np.testing.assert_array_equal(vinfo["final_obs"][i], obs, err_msg=where)
+                assert_same_info(copy_info(vinfo["final_info"], i), info, where)
+                obs, info = env.reset()
+                np.testing.assert_array_equal(vobs[i], obs, err_msg=where)
+                assert_same_info(copy_info(vinfo, i), info, where)
+                resets += 1
+        if mode == "SameStep" and "_final_info" in vinfo:  # final_info only for the copies that ended
+            ended = vterm | vtrunc
+            np.testing.assert_array_equal(vinfo["_final_info"], ended)
+            for key in STEP_KEYS:
+                np.testing.assert_array_equal(vinfo["final_info"]["_" + key], ended)
+    assert resets >= 2 * n and crashes >= 1  # the loop saw many resets, of time limits and of crashes
+
+
+def test_vector_reset_info_without_seed_continues_each_stream():
+    venv = QuadHoverVectorEnv(2, SHORT_TURBULENCE, randomize="realistic")
+    venv.reset(seed=[5, 6])
+    _, second = venv.reset(seed=[None, 9])  # copy 0 continues its stream, copy 1 restarts with 9
+    single = gym.make("QuadHover-v0", scenario=SHORT_TURBULENCE, randomize="realistic")
+    single.reset(seed=5)
+    assert_same_info(copy_info(second, 0), single.reset()[1], "copy 0")
+    assert_same_info(copy_info(second, 1), single.reset(seed=9)[1], "copy 1")
