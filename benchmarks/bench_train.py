@@ -1,11 +1,14 @@
-"""SB3 PPO training throughput: the batched adapter vs DummyVecEnv over single envs, in one run.
+"""SB3 PPO training throughput: the batched adapter vs an ideal (free) VecEnv, in one run: the throughput bar.
 
-    python benchmarks/bench_train.py                  # the training defaults (n_envs 20), scenario 'all'
+    python benchmarks/bench_train.py                  # the shipped hyperparameters (TrainConfig), scenario 'all'
     python benchmarks/bench_train.py --n-envs 512 --n-steps 128 --batch-size 2048 --n-epochs 2
+    python benchmarks/bench_train.py --dummy          # also DummyVecEnv over gym.make (slow)
 
-Every row runs the same PPO (the ``quadhover train`` defaults unless overridden: n_steps, batch
-size, epochs, network), the same VecMonitor + VecNormalize stack, the same n_envs, the same
-scenarios in the same env order and the same torch threads:
+The bar: PPO ``learn`` throughput with the batched adapter >= 0.85x that of the ideal VecEnv (the
+env and the adapter cost at most 15 % of training). Every row runs the same PPO (the ``quadhover
+train`` defaults, read from :class:`agents.config.TrainConfig`, unless overridden: n_steps, batch
+size, epochs; network, learning rate and the rest always the defaults), the same VecMonitor +
+VecNormalize stack, the same n_envs, the same scenarios in the same env order and the same torch threads:
 
 * ``DummyVecEnv([lambda: gym.make("QuadHover-v0", scenario=s), ...])``: one Python ``step`` per env;
 * ``QuadHoverSB3VecEnv`` (:mod:`agents.vec_adapter`): one ``QuadHoverVectorEnv`` call per scenario per step;
@@ -16,8 +19,10 @@ scenarios in the same env order and the same torch threads:
 PPO's time splits into rollout collection (env steps + one policy forward per vector step + SB3's
 bookkeeping) and the gradient phase (``n_epochs`` passes over the rollout), which is the same work
 on every row. The table gives env-steps/s for the whole of ``learn``, for the rollout phase alone,
-and for ``VecEnv.step`` alone (no policy), and the speed-ups over DummyVecEnv. Prints a Markdown
-table. The first rollout of each row (numba compile, torch warm-up) is not timed.
+and for ``VecEnv.step`` alone (no policy), and the ratios to the ideal VecEnv. Prints a Markdown
+table. The first rollout of each row (numba compile, torch warm-up) is not timed. The machine may be
+shared: each row is the best of ``--windows`` timed windows, and the rows' windows interleave (one
+window of each row in turn) so that a burst of load elsewhere hits all rows alike.
 """
 
 from __future__ import annotations
@@ -86,39 +91,64 @@ def make_base(kind: str, scenario: str, n_envs: int):
     return DummyVecEnv([lambda s=s: gym.make("QuadHover-v0", scenario=s) for s in scenarios])
 
 
-def measure(kind: str, scenario: str, n_envs: int, rollouts: int, cfg: TrainConfig) -> dict[str, float]:
-    """env-steps/s of PPO.learn over ``rollouts`` rollouts, total and rollout phase only."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.logger import Logger
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+class Trainer:
+    """One PPO (the TrainConfig hyperparameters) on one VecEnv kind, timed window by window."""
 
-    from agents.train import algo_kwargs, policy_kwargs
+    def __init__(self, kind: str, scenario: str, n_envs: int, cfg: TrainConfig):
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.logger import Logger
+        from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    env = VecNormalize(VecMonitor(make_base(kind, scenario, n_envs)), gamma=cfg.gamma, norm_reward=cfg.norm_reward)
-    model = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs=policy_kwargs(cfg), **algo_kwargs(cfg))
-    model.set_logger(Logger(None, []))  # no log files (SB3's default makes an SB3-<time> folder in /tmp)
-    per_rollout = cfg.n_steps * n_envs
-    model.learn(per_rollout)  # warm-up
-    gradient_time = 0.0
-    train = model.train
+        from agents.train import algo_kwargs, policy_kwargs
 
-    def timed_train() -> None:
-        nonlocal gradient_time
+        self.env = VecNormalize(VecMonitor(make_base(kind, scenario, n_envs)), gamma=cfg.gamma,
+                                norm_reward=cfg.norm_reward)
+        self.model = PPO("MlpPolicy", self.env, seed=cfg.seed, device="cpu", policy_kwargs=policy_kwargs(cfg),
+                         **algo_kwargs(cfg))
+        self.model.set_logger(Logger(None, []))  # no log files (SB3's default makes an SB3-<time> folder in /tmp)
+        self.per_rollout = cfg.n_steps * n_envs
+        self.gradient_time = 0.0
+        train = self.model.train
+
+        def timed_train() -> None:
+            t0 = time.perf_counter()
+            train()
+            self.gradient_time += time.perf_counter() - t0
+
+        self.model.train = timed_train
+        self.model.learn(self.per_rollout)  # warm-up: numba compile, torch, first reset (not timed)
+
+    def window(self, rollouts: int) -> dict[str, float]:
+        """env-steps/s of ``learn`` over ``rollouts`` rollouts (+ updates): whole, rollout phase; gradient share."""
+        self.gradient_time = 0.0
         t0 = time.perf_counter()
-        train()
-        gradient_time += time.perf_counter() - t0
+        self.model.learn(rollouts * self.per_rollout, reset_num_timesteps=False)
+        total = time.perf_counter() - t0
+        steps = rollouts * self.per_rollout
+        return {"total": steps / total, "rollout": steps / (total - self.gradient_time),
+                "gradient_share": self.gradient_time / total}
 
-    model.train = timed_train
-    t0 = time.perf_counter()
-    model.learn(rollouts * per_rollout, reset_num_timesteps=False)
-    total = time.perf_counter() - t0
-    steps = rollouts * per_rollout
-    env.close()
-    return {"total": steps / total, "rollout": steps / (total - gradient_time), "gradient_share": gradient_time / total}
+    def close(self) -> None:
+        self.env.close()
 
 
-def step_only(kind: str, scenario: str, n_envs: int, seconds: float = 1.0) -> float:
-    """env-steps/s of ``VecEnv.step`` alone (VecMonitor + VecNormalize included), actions near hover."""
+def measure(kinds: list[str], scenario: str, n_envs: int, windows: int, rollouts: int,
+            cfg: TrainConfig) -> dict[str, dict[str, float]]:
+    """Best-of-``windows`` PPO throughput per kind; the kinds' windows interleave, so load noise hits all alike."""
+    trainers = {kind: Trainer(kind, scenario, n_envs, cfg) for kind in kinds}
+    best: dict[str, dict[str, float]] = {}
+    for _ in range(windows):
+        for kind, trainer in trainers.items():
+            row = trainer.window(rollouts)
+            if kind not in best or row["total"] > best[kind]["total"]:
+                best[kind] = row
+    for trainer in trainers.values():
+        trainer.close()
+    return best
+
+
+def step_only(kind: str, scenario: str, n_envs: int, windows: int, seconds: float = 0.3) -> float:
+    """env-steps/s of ``VecEnv.step`` alone (VecMonitor + VecNormalize included), actions near hover; best window."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     env = VecNormalize(VecMonitor(make_base(kind, scenario, n_envs)))
@@ -126,49 +156,64 @@ def step_only(kind: str, scenario: str, n_envs: int, seconds: float = 1.0) -> fl
     env.reset()
     rng = np.random.default_rng(0)
     actions = [np.clip(-0.05 + 0.05 * rng.standard_normal((n_envs, 4)), -1, 1).astype(np.float32) for _ in range(50)]
-    steps, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        for a in actions:
-            env.step(a)
-        steps += len(actions) * n_envs
-    rate = steps / (time.perf_counter() - t0)
+    for a in actions:  # warm-up
+        env.step(a)
+    best = 0.0
+    for _ in range(windows):
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            for a in actions:
+                env.step(a)
+            steps += len(actions) * n_envs
+        best = max(best, steps / (time.perf_counter() - t0))
     env.close()
-    return rate
+    return best
 
 
-KINDS = {"dummy": "DummyVecEnv(gym.make)", "adapter": "QuadHoverSB3VecEnv", "ideal": "ideal VecEnv (free step)"}
+KINDS = {"adapter": "QuadHoverSB3VecEnv", "ideal": "ideal VecEnv (free step)", "dummy": "DummyVecEnv(gym.make)"}
+BAR = 0.85
+"""The throughput bar: PPO ``learn`` with the batched adapter >= 0.85x the ideal VecEnv's (env + adapter <= 15 %)."""
 
 
 def main() -> None:
+    defaults = TrainConfig()  # the shipped hyperparameters (agents/config.py; agents/hyperparams/ppo.yml)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--n-envs", type=int, nargs="+", default=[TrainConfig.n_envs], help="env counts to measure")
-    parser.add_argument("--n-steps", type=int, default=TrainConfig.n_steps, help="PPO rollout length per env")
-    parser.add_argument("--batch-size", type=int, default=TrainConfig.batch_size, help="PPO minibatch size")
-    parser.add_argument("--n-epochs", type=int, default=TrainConfig.n_epochs, help="PPO epochs per rollout")
-    parser.add_argument("--scenario", default="all", help="scenario(s), as for quadhover train")
-    parser.add_argument("--rollouts", type=int, default=4, help="timed PPO rollouts (+ updates) per measurement")
-    parser.add_argument("--threads", type=int, default=TrainConfig.torch_threads, help="torch threads")
+    parser.add_argument("--n-envs", type=int, nargs="+", default=[defaults.n_envs], help="env counts to measure")
+    parser.add_argument("--n-steps", type=int, default=defaults.n_steps, help="PPO rollout length per env")
+    parser.add_argument("--batch-size", type=int, default=defaults.batch_size, help="PPO minibatch size")
+    parser.add_argument("--n-epochs", type=int, default=defaults.n_epochs, help="PPO epochs per rollout")
+    parser.add_argument("--scenario", default=defaults.scenario, help="scenario(s), as for quadhover train")
+    parser.add_argument("--windows", type=int, default=5, help="timed windows per vec env (the best one counts)")
+    parser.add_argument("--rollouts", type=int, default=1, help="PPO rollouts (+ updates) per timed window")
+    parser.add_argument("--threads", type=int, default=defaults.torch_threads, help="torch threads")
+    parser.add_argument("--dummy", action="store_true", help="also measure DummyVecEnv over gym.make (slow)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    cfg = dataclasses.replace(TrainConfig(), n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.n_epochs)
-    print(f"PPO n_steps={cfg.n_steps} batch_size={cfg.batch_size} n_epochs={cfg.n_epochs} net={list(cfg.net_arch)}, "
-          f"scenario `{args.scenario}`, torch threads {args.threads}\n")
+    cfg = dataclasses.replace(defaults, n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.n_epochs)
+    kinds = ["adapter", "ideal"] + (["dummy"] if args.dummy else [])
+    print(f"PPO n_steps={cfg.n_steps} batch_size={cfg.batch_size} n_epochs={cfg.n_epochs} net={list(cfg.net_arch)} "
+          f"lr={cfg.learning_rate:g}, scenario `{args.scenario}`, torch threads {args.threads}, "
+          f"best of {args.windows} windows of {args.rollouts} rollout(s)\n")
     print("| vec env | n_envs | PPO learn | rollout phase | gradient share | VecEnv.step only "
-          "| speed-up: learn / rollout / step |")
+          "| learn / rollout / step vs ideal |")
     print("|---|---:|---:|---:|---:|---:|---:|")
+    verdicts = []
     for n in args.n_envs:
-        rows = {kind: measure(kind, args.scenario, n, args.rollouts, cfg) for kind in KINDS}
-        for kind in rows:
-            rows[kind]["step"] = step_only(kind, args.scenario, n)
-        d = rows["dummy"]
-        for kind, row in rows.items():
-            speedup = ("1 / 1 / 1" if kind == "dummy" else f"{row['total'] / d['total']:.1f} / "
-                       f"{row['rollout'] / d['rollout']:.1f} / {row['step'] / d['step']:.1f}")
+        rows = measure(kinds, args.scenario, n, args.windows, args.rollouts, cfg)
+        for kind in kinds:
+            rows[kind]["step"] = step_only(kind, args.scenario, n, args.windows)
+        ideal = rows["ideal"]
+        for kind in kinds:
+            row = rows[kind]
             print(f"| {KINDS[kind]} | {n} | {row['total']:,.0f} | {row['rollout']:,.0f} | {row['gradient_share']:.0%} "
-                  f"| {row['step']:,.0f} | {speedup} |")
-    print("\nAll columns but the share and the speed-ups are env-steps/s.")
+                  f"| {row['step']:,.0f} | {row['total'] / ideal['total']:.2f} / {row['rollout'] / ideal['rollout']:.2f}"
+                  f" / {row['step'] / ideal['step']:.2f} |")
+        ratio = rows["adapter"]["total"] / ideal["total"]
+        verdicts.append(f"n_envs {n}: adapter / ideal PPO learn = {ratio:.2f}x "
+                        f"({'meets' if ratio >= BAR else 'misses'} the {BAR}x bar)")
+    print("\nAll columns but the share and the ratios are env-steps/s (best window of each row).")
+    print("\n".join(verdicts))
 
 
 if __name__ == "__main__":
-    np.set_printoptions(precision=3)
     main()
