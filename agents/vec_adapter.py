@@ -33,10 +33,13 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from quadhover_env import Scenario
-from quadhover_env.info import row as info_row, rows as info_rows
+from quadhover_env.info import LazyRow, row as info_row, rows as info_rows
 from quadhover_env.vector_env import QuadHoverVectorEnv
 
 from .config import ALL_SCENARIOS, parse_scenarios, split_evenly
+
+_GOES_ON = {"TimeLimit.truncated": False}
+"""DummyVecEnv's key in the info of every env whose episode goes on."""
 
 __all__ = ["ALL_SCENARIOS", "QuadHoverSB3VecEnv", "parse_scenarios", "split_evenly"]
 
@@ -115,11 +118,11 @@ class QuadHoverSB3VecEnv(VecEnv):
         env reports it on its last step, with DummyVecEnv's ``terminal_observation`` and
         ``TimeLimit.truncated``; its next episode's start goes to ``reset_infos``, as DummyVecEnv does.
         """
-        infos = info_rows(info)
-        for row in infos:
-            row["TimeLimit.truncated"] = False  # DummyVecEnv's key, in every info
+        infos = info_rows(info, _GOES_ON)
+        if not done.any():
+            return infos
         for j in np.flatnonzero(done):
-            self.reset_infos[start + j] = info_row(info, j)
+            self.reset_infos[start + j] = LazyRow((info, None), j)  # read by few: filled only if read
             infos[j] = info_row(info["final_info"], j)
             infos[j]["terminal_observation"] = info["final_obs"][j]
             infos[j]["TimeLimit.truncated"] = not terminated[j]

@@ -23,6 +23,7 @@ last info is in ``final_info``.
 
 from __future__ import annotations
 
+from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -36,6 +37,7 @@ STEP_KEYS = ("time", "wind", "wind_model", "rotor_speeds", "altitude", "terminat
 RESET_KEYS = (*STEP_KEYS, "vehicle")
 """The keys of a reset's info: the step keys and the episode's vehicle."""
 
+_STEP_KEY_SET = frozenset(STEP_KEYS)
 _REASONS = np.array(TERMINATION_REASONS)
 
 
@@ -66,6 +68,7 @@ class VectorInfo:
         self.wind_model.flags.writeable = False
         self.no_reason = np.full(n, "", dtype=_REASONS.dtype)
         self.no_reason.flags.writeable = False  # "termination" while nothing ended (the usual step)
+        self.masks = {"_" + key: self.all for key in STEP_KEYS}
 
     def step(self, code: np.ndarray, reset: np.ndarray | None = None) -> dict[str, Any]:
         """Every copy's info as it is now, termination by kernel ``code`` (0: goes on).
@@ -82,8 +85,7 @@ class VectorInfo:
             "altitude": -sim.state[:, S.Z],
             "termination": _REASONS[code] if code.any() else self.no_reason,
         }
-        for key in STEP_KEYS:
-            info["_" + key] = self.all
+        info.update(self.masks)
         if reset is not None and reset.any():
             info["vehicle"] = sim.vehicle_info(rows=np.flatnonzero(reset))
             info["_vehicle"] = reset.copy()
@@ -106,14 +108,130 @@ def row(info: dict[str, Any], j: int) -> dict[str, Any]:
     return out
 
 
-def rows(info: dict[str, Any]) -> list[dict[str, Any]]:
-    """Every copy's step info from a vector info (the step keys only), as :func:`row` gives it.
+def rows(info: dict[str, Any], extra: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """Every copy's step info from a vector info (the step keys and ``extra``), as :func:`row` gives it.
 
-    This runs once per vector step in training, so it converts each column once and builds each
-    dict as one literal (no per-key indexing).
+    Each row is a :class:`LazyRow`: a dict that converts its copy's values only when it is first read
+    (a training loop reads the info of the copies that ended, and asks the others only for keys they do
+    not have, like SB3's ``info.get("episode")``); building N eager dicts per step was the largest cost
+    of the SB3 adapter at 512 envs.
     """
-    return [
-        {"time": t, "wind": w, "wind_model": m, "rotor_speeds": rs, "altitude": z, "termination": why}
-        for t, w, m, rs, z, why in zip(info["time"].tolist(), info["wind"], info["wind_model"].tolist(),
-                                       info["rotor_speeds"], info["altitude"].tolist(), info["termination"].tolist())
-    ]
+    return list(map(LazyRow, repeat((info, extra), len(info["time"])), range(len(info["time"]))))
+
+
+class LazyRow(dict):
+    """Copy j's info (:func:`row` plus ``extra``), filled from the vector info at its first use.
+
+    A ``dict`` in every respect (``isinstance``, ``==``, ``keys``, ``copy``, ``dict(row)``, ``{**row}``,
+    pickling gives a plain dict); only its filling is deferred. Reading a key it does not have (the
+    ``"episode"`` that SB3 asks of every info) needs no filling.
+    """
+
+    __slots__ = ("_source", "_j")
+
+    def __init__(self, source: tuple[dict[str, Any], dict[str, Any] | None], j: int):
+        """``source``: (vector info, extra keys); ``j``: the copy."""
+        self._source, self._j = source, j
+
+    def _fill(self) -> None:
+        if self._source is not None:
+            (info, extra), self._source = self._source, None
+            dict.update(self, row(info, self._j))
+            if extra:
+                dict.update(self, extra)
+
+    def _has(self, key) -> bool:
+        """Whether the filled row would hold ``key`` (without filling it)."""
+        info, extra = self._source
+        if key in _STEP_KEY_SET or (extra is not None and key in extra):
+            return True
+        return key == "vehicle" and "vehicle" in info and bool(info["_vehicle"][self._j])
+
+    def get(self, key, default=None):
+        if self._source is not None:
+            if key not in _STEP_KEY_SET and not self._has(key):
+                return default
+            self._fill()
+        return dict.get(self, key, default)
+
+    def __contains__(self, key) -> bool:
+        if self._source is not None:
+            return self._has(key)
+        return dict.__contains__(self, key)
+
+    def __getitem__(self, key):
+        self._fill()
+        return dict.__getitem__(self, key)
+
+    def __setitem__(self, key, value) -> None:
+        self._fill()
+        dict.__setitem__(self, key, value)
+
+    def __delitem__(self, key) -> None:
+        self._fill()
+        dict.__delitem__(self, key)
+
+    def __iter__(self):
+        self._fill()
+        return dict.__iter__(self)
+
+    def __reversed__(self):
+        self._fill()
+        return dict.__reversed__(self)
+
+    def __len__(self) -> int:
+        self._fill()
+        return dict.__len__(self)
+
+    def __eq__(self, other) -> bool:
+        self._fill()
+        if isinstance(other, LazyRow):
+            other._fill()
+        return dict.__eq__(self, other)
+
+    def __ne__(self, other) -> bool:
+        return not self == other
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        self._fill()
+        return dict.__repr__(self)
+
+    def __or__(self, other):
+        return self.copy() | other
+
+    def __ror__(self, other):
+        return dict(other) | self.copy()
+
+    def __ior__(self, other):
+        self.update(other)
+        return self
+
+    def __reduce__(self):
+        return dict, (self.copy(),)
+
+    def _filled(name):  # noqa: N805  (a helper of the class body: the dict method, after filling)
+        method = getattr(dict, name)
+
+        def filled(self, *args, **kwargs):
+            self._fill()
+            return method(self, *args, **kwargs)
+
+        filled.__name__ = name
+        filled.__doc__ = method.__doc__
+        return filled
+
+    keys = _filled("keys")
+    values = _filled("values")
+    items = _filled("items")
+    copy = _filled("copy")
+    update = _filled("update")
+    setdefault = _filled("setdefault")
+    pop = _filled("pop")
+    popitem = _filled("popitem")
+    clear = _filled("clear")
+    __sizeof__ = _filled("__sizeof__")
+    del _filled
+
+

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -10,7 +12,7 @@ import pytest
 
 import quadhover_env  # noqa: F401  (registers QuadHover-v0)
 from quadhover_env import QuadHoverVectorEnv, QuadParams, get_scenario
-from quadhover_env.info import RESET_KEYS, STEP_KEYS
+from quadhover_env.info import RESET_KEYS, STEP_KEYS, row, rows
 from quadhover_env.spaces import omega_to_action
 
 HOVER = float(omega_to_action(QuadParams().hover_omega, QuadParams().max_omega))
@@ -102,3 +104,33 @@ def test_vector_reset_info_without_seed_continues_each_stream():
     single.reset(seed=5)
     assert_same_info(copy_info(second, 0), single.reset()[1], "copy 0")
     assert_same_info(copy_info(second, 1), single.reset(seed=9)[1], "copy 1")
+
+
+def test_lazy_rows_are_the_eager_rows_under_every_dict_operation():
+    venv = QuadHoverVectorEnv(3, SHORT_TURBULENCE, autoreset_mode="SameStep", randomize="realistic")
+    _, info = venv.reset(seed=0)
+    extra = {"TimeLimit.truncated": False}
+    for j in range(3):
+        eager = {**row(info, j), **extra}
+        assert set(eager) == {*RESET_KEYS, "TimeLimit.truncated"}
+        fresh = lambda: rows(info, extra)[j]  # noqa: E731  (a new, unfilled row per check)
+        lazy = fresh()
+        assert isinstance(lazy, dict) and lazy.get("episode") is None and "episode" not in lazy
+        assert dict.__len__(lazy) == 0  # asking for a key it lacks did not fill it
+        assert "vehicle" in lazy and "time" in lazy and "TimeLimit.truncated" in lazy
+        assert fresh().get("vehicle") == eager["vehicle"] and fresh()["time"] == eager["time"]
+        assert fresh().get("termination", "x") == eager["termination"]
+        for value in (dict(fresh()), {**fresh()}, fresh().copy(), pickle.loads(pickle.dumps(fresh())),
+                      copy.deepcopy(fresh())):
+            assert type(value) is dict and set(value) == set(eager)
+            for key in eager:
+                np.testing.assert_array_equal(value[key], eager[key])
+        assert list(fresh()) == list(eager) and list(fresh().keys()) == list(eager) and len(fresh()) == len(eager)
+        assert [k for k, _ in fresh().items()] == list(eager) and repr(fresh()) == repr(eager)
+        added = fresh()
+        added["terminal_observation"] = 1.0  # writing first keeps every key
+        assert set(added) == {*eager, "terminal_observation"} and added["altitude"] == eager["altitude"]
+        assert fresh().pop("altitude") == eager["altitude"] and fresh().setdefault("wind_model") == eager["wind_model"]
+        assert (fresh() | {"x": 1})["x"] == 1 and set({"x": 1} | fresh()) == {"x", *eager}
+    step_rows = rows(venv.step(np.full((3, 4), HOVER))[4])
+    assert all("vehicle" not in r and r.get("vehicle") is None and set(r) == set(STEP_KEYS) for r in step_rows)
