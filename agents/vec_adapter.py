@@ -19,7 +19,14 @@ scenario (envs 0-3 fly hover, 4-7 gust; N split as evenly as possible, the first
 remainder), each stepped once per ``step``.
 
 ``infos[i]`` holds the single env's keys (``time``, ``wind``, ``wind_model``, ``rotor_speeds``,
-``altitude``, ``termination``) as Python scalars / per-env arrays like the single env's.
+``altitude``, ``termination``) as Python scalars / per-env arrays like the single env's, built by
+:mod:`quadhover_env.info` (docs/info.md); ``reset_infos[i]`` the single env's reset info. They are
+dicts filled on first read (:class:`~quadhover_env.info.LazyRow`): most are never read.
+
+The adapter uses only the vector env's public interface (``reset(seed=...)``, ``step``, its spaces
+and attributes): each vector env runs in ``SAME_STEP`` autoreset mode, which gives the finished
+episode's last observation and info (``final_obs``, ``final_info``) and the new episode's start in
+one step, as DummyVecEnv does.
 """
 
 from __future__ import annotations

@@ -126,7 +126,8 @@ class Trainer:
         total = time.perf_counter() - t0
         steps = rollouts * self.per_rollout
         return {"total": steps / total, "rollout": steps / (total - self.gradient_time),
-                "gradient_share": self.gradient_time / total}
+                "gradient_share": self.gradient_time / total, "rollout_time": (total - self.gradient_time) / steps,
+                "gradient_time": self.gradient_time / steps}
 
     def close(self) -> None:
         self.env.close()
@@ -134,16 +135,29 @@ class Trainer:
 
 def measure(kinds: list[str], scenario: str, n_envs: int, windows: int, rollouts: int,
             cfg: TrainConfig) -> dict[str, dict[str, float]]:
-    """Best-of-``windows`` PPO throughput per kind; the kinds' windows interleave, so load noise hits all alike."""
+    """Best-of-``windows`` PPO throughput per kind; the kinds' windows interleave, so load noise hits all alike.
+
+    Besides the best whole window (``total``), ``composed`` is the throughput of the kind's best rollout
+    phase followed by the best gradient phase of all windows of all kinds: the gradient phase is the
+    same work on every row (same samples, minibatches, epochs, network), so this takes the load noise
+    of the gradient phase out of the comparison of the rows.
+    """
     trainers = {kind: Trainer(kind, scenario, n_envs, cfg) for kind in kinds}
     best: dict[str, dict[str, float]] = {}
+    rollout_time = {kind: np.inf for kind in kinds}
+    gradient_time = np.inf
     for _ in range(windows):
         for kind, trainer in trainers.items():
             row = trainer.window(rollouts)
             if kind not in best or row["total"] > best[kind]["total"]:
                 best[kind] = row
+            rollout_time[kind] = min(rollout_time[kind], row["rollout_time"])
+            gradient_time = min(gradient_time, row["gradient_time"])
     for trainer in trainers.values():
         trainer.close()
+    for kind in kinds:
+        best[kind]["composed"] = 1.0 / (rollout_time[kind] + gradient_time)
+        best[kind]["rollout"] = 1.0 / rollout_time[kind]
     return best
 
 
@@ -194,9 +208,9 @@ def main() -> None:
     print(f"PPO n_steps={cfg.n_steps} batch_size={cfg.batch_size} n_epochs={cfg.n_epochs} net={list(cfg.net_arch)} "
           f"lr={cfg.learning_rate:g}, scenario `{args.scenario}`, torch threads {args.threads}, "
           f"best of {args.windows} windows of {args.rollouts} rollout(s)\n")
-    print("| vec env | n_envs | PPO learn | rollout phase | gradient share | VecEnv.step only "
-          "| learn / rollout / step vs ideal |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| vec env | n_envs | PPO learn | PPO learn, composed | rollout phase | gradient share | VecEnv.step only "
+          "| learn / composed / rollout / step vs ideal |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     verdicts = []
     for n in args.n_envs:
         rows = measure(kinds, args.scenario, n, args.windows, args.rollouts, cfg)
@@ -205,13 +219,15 @@ def main() -> None:
         ideal = rows["ideal"]
         for kind in kinds:
             row = rows[kind]
-            print(f"| {KINDS[kind]} | {n} | {row['total']:,.0f} | {row['rollout']:,.0f} | {row['gradient_share']:.0%} "
-                  f"| {row['step']:,.0f} | {row['total'] / ideal['total']:.2f} / {row['rollout'] / ideal['rollout']:.2f}"
-                  f" / {row['step'] / ideal['step']:.2f} |")
-        ratio = rows["adapter"]["total"] / ideal["total"]
-        verdicts.append(f"n_envs {n}: adapter / ideal PPO learn = {ratio:.2f}x "
-                        f"({'meets' if ratio >= BAR else 'misses'} the {BAR}x bar)")
-    print("\nAll columns but the share and the ratios are env-steps/s (best window of each row).")
+            print(f"| {KINDS[kind]} | {n} | {row['total']:,.0f} | {row['composed']:,.0f} | {row['rollout']:,.0f} "
+                  f"| {row['gradient_share']:.0%} | {row['step']:,.0f} | {row['total'] / ideal['total']:.2f} / "
+                  f"{row['composed'] / ideal['composed']:.2f} / {row['rollout'] / ideal['rollout']:.2f} / "
+                  f"{row['step'] / ideal['step']:.2f} |")
+        ratio, composed = (rows["adapter"][k] / ideal[k] for k in ("total", "composed"))
+        verdicts.append(f"n_envs {n}: adapter / ideal PPO learn = {ratio:.2f}x best windows, {composed:.2f}x composed "
+                        f"({'meets' if min(ratio, composed) >= BAR else 'misses'} the {BAR}x bar)")
+    print("\nAll columns but the share and the ratios are env-steps/s (best window of each row; composed: the row's "
+          "best rollout phase + the best gradient phase of all rows, the same work on every row).")
     print("\n".join(verdicts))
 
 
