@@ -139,10 +139,12 @@ class QuadHoverVectorEnv(VectorEnv):
         final = None
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
             # the finished episodes' last observation and info, masked to the copies that ended
+            ended_mask = done.copy()
+            ended_mask.flags.writeable = False  # shared by the masks below
             final_info = self._info.step(code)
-            final_info.update({"_" + key: done.copy() for key in STEP_KEYS})
-            final = {"final_obs": np.where(done[:, None], obs, 0.0).astype(np.float32), "_final_obs": done.copy(),
-                     "final_info": final_info, "_final_info": done.copy()}
+            final_info.update({"_" + key: ended_mask for key in STEP_KEYS})
+            final = {"final_obs": np.where(done[:, None], obs, 0.0).astype(np.float32), "_final_obs": ended_mask,
+                     "final_info": final_info, "_final_info": ended_mask}
             ended = np.flatnonzero(done)
             sim.reset(ended, [self._rngs[i] for i in ended])
             obs[ended] = sim.observation(ended)
