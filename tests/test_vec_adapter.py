@@ -140,3 +140,30 @@ def test_parse_scenarios_and_split():
     with pytest.raises(ValueError, match="fewer than the 5 scenarios"):
         QuadHoverSB3VecEnv("all", n_envs=3)
     assert split_evenly(7, 3) == [3, 2, 2] and split_evenly(10, 5) == [2] * 5
+
+
+class PublicOnly:
+    """A vector env seen through its public Gymnasium interface only: ``sim`` and private names raise."""
+
+    def __init__(self, venv):
+        self._venv = venv
+
+    def __getattr__(self, name):
+        if name.startswith("_") or name == "sim":
+            raise AttributeError(f"the adapter reached into the vector env: {name!r}")
+        return getattr(self._venv, name)
+
+
+def test_adapter_uses_only_the_public_vector_env_interface():
+    adapter = QuadHoverSB3VecEnv([SHORT, "tilted"], n_envs=4)
+    adapter.vector_envs = [PublicOnly(v) for v in adapter.vector_envs]
+    dummy = dummy_like(adapter)
+    adapter.seed(11)
+    dummy.seed(11)
+    np.testing.assert_array_equal(adapter.reset(), dummy.reset())
+    np.testing.assert_array_equal(adapter.reset(), dummy.reset())  # unseeded: every stream continues
+    assert_same_infos(adapter.reset_infos, dummy.reset_infos, "reset")
+    for t in range(35):  # through the time limit of the SHORT envs
+        actions = np.full((4, 4), HOVER, dtype=np.float32)
+        assert_same_step(adapter.step(actions), dummy.step(actions), t)
+        assert_same_infos(adapter.reset_infos, dummy.reset_infos, t)
