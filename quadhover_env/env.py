@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import gymnasium as gym
@@ -105,7 +106,9 @@ class QuadHoverEnv(gym.Env):
       :mod:`quadhover_env.reward`); ``effort_penalty``: the reward weight on sum_i (a_i - a_hover)^2
       (default 0.05).
     * ``params``: :class:`~quadhover_env.params.QuadParams` replacing the vehicle's (default: its own).
-    * ``render_mode``: ``"rgb_array"`` (H x W x 3 uint8: side view and altitude trace) or ``"human"``.
+    * ``render_mode``: ``"rgb_array"`` (480 x 640 x 3 uint8: a 3D view of the vehicle, target and wind over
+      an altitude and attitude strip; see docs/rendering.md) or ``"human"`` (a window; warns once if
+      there is no display).
     * ``substeps``: RK4 sub-steps per 10 ms control step.
 
     ``info`` holds ``time`` (s), ``wind`` (m/s, world frame), ``wind_model`` (its name),
@@ -177,6 +180,8 @@ class QuadHoverEnv(gym.Env):
             from .render import Renderer
 
             self._renderer = Renderer(self.scenario)
+            # a window is closed when the env is collected without close() (it would leak otherwise)
+            self._renderer_finalizer = weakref.finalize(self, self._renderer.close)
         self._renderer.record(float(self.sim.steps[0]) * self.sim.dt, self.sim.state[0], self.sim.wind[0])
 
     def render(self):
@@ -193,7 +198,7 @@ class QuadHoverEnv(gym.Env):
 
     def close(self):
         if self._renderer is not None:
-            self._renderer.close()
+            self._renderer_finalizer()  # Renderer.close, once
             self._renderer = None
 
 

@@ -1,4 +1,12 @@
-"""Frames for ``render_mode="rgb_array"`` / ``"human"``: a side view (x vs altitude) and the altitude trace.
+"""REFERENCE ONLY: the renderer as it was at commit 7027ec9 (quadhover_env/render.py), before the 3D view.
+
+benchmarks/bench_render.py times it in the same process as today's renderer, so the speed-up is a
+measured ratio. Not used by the package. It rebuilds a matplotlib figure every frame (clf, subplots,
+tight_layout, draw). Only the imports differ from the original.
+
+Original docstring:
+
+Frames for ``render_mode="rgb_array"`` / ``"human"``: a side view (x vs altitude) and the altitude trace.
 
 Drawn with matplotlib's Agg canvas, imported only when a frame is first needed.
 """
@@ -7,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scenarios import Scenario
-from .state import S
+from quadhover_env.scenarios import Scenario
+from quadhover_env.state import S
 
 
 def _pyplot():
