@@ -29,6 +29,7 @@ from .compare import CompareConfig
 from .config import TrainConfig, field_docs, from_json_dict
 from .errors import UserError
 from .evaluate import EvaluateConfig
+from .replay import ReplayConfig
 from .reproduce import ReproduceConfig
 from .robustness import RobustnessConfig
 
@@ -161,6 +162,19 @@ def _run_reproduce(cfg) -> int:
     return 0
 
 
+def _run_replay(cfg) -> int:
+    from .replay import run
+
+    run(cfg)
+    return 0
+
+
+def _replay_arguments(parser: argparse.ArgumentParser) -> None:
+    from .replay import add_arguments
+
+    add_arguments(parser)
+
+
 @dataclass(frozen=True)
 class Subcommand:
     """A CLI subcommand: its config dataclass, the function running it, a one-line help."""
@@ -170,6 +184,8 @@ class Subcommand:
     help: str
     base_config: Callable[[dict[str, Any]], Any] | None = None
     """Given the options on the command line, the config they modify (default: ``config()``)."""
+    add_arguments: Callable[[argparse.ArgumentParser], None] | None = None
+    """Adds the subcommand's arguments (default: one ``--option`` per config field)."""
 
 
 SUBCOMMANDS: dict[str, Subcommand] = {
@@ -182,6 +198,9 @@ SUBCOMMANDS: dict[str, Subcommand] = {
                              "every policy under a grid of vehicle and wind perturbations: table and plots"),
     "reproduce": Subcommand(ReproduceConfig, _run_reproduce,
                             "the paper's hover and gust experiments: Fig 13/14-style plots, paper-vs-ours table"),
+    "replay": Subcommand(ReplayConfig, _run_replay,
+                         "one HTML page playing several policies' flights of one seeded episode in 3D",
+                         add_arguments=_replay_arguments),
 }
 """Subcommand name -> :class:`Subcommand`."""
 
@@ -195,7 +214,10 @@ def build_parser() -> argparse.ArgumentParser:
     for name, command in SUBCOMMANDS.items():
         doc = (command.config.__doc__ or "").strip()
         p = sub.add_parser(name, help=command.help, description=doc)
-        add_dataclass_arguments(p, command.config)
+        if command.add_arguments is not None:
+            command.add_arguments(p)
+        else:
+            add_dataclass_arguments(p, command.config)
     return parser
 
 

@@ -2,7 +2,8 @@
 
 Writes ``scorecard.md`` (per scenario: metric x policy, IQM [95 % CI]), ``scorecard.csv`` and
 ``scorecard.json`` (per episode), ``summary.json`` (the table's numbers) and the plots of
-:mod:`agents.plots`, and prints the table.
+:mod:`agents.plots`, and prints the table. The first seed's flight of every policy is kept
+(``trajectories/``) and played by ``replay_<scenario>.html``, linked from ``scorecard.md``.
 """
 
 from __future__ import annotations
@@ -102,6 +103,22 @@ def markdown(summary: dict, policies: list[str], episodes: int) -> str:
     return "\n".join(lines)
 
 
+def write_replays(out: Path, results: dict, policies: list[str], scenarios: list[str], seed: int) -> str:
+    """Keep every policy's flight of the first seed (``trajectories/``), write one replay page per scenario
+    (``replay_<scenario>.html``, see :mod:`agents.replay`); returns the scorecard's lines linking them."""
+    from .replay import load_flights, save_compare_flights, write_replay
+
+    save_compare_flights(out, results, policies, scenarios, seed)
+    links = []
+    for scen in scenarios:
+        name = f"replay_{scen}.html"
+        write_replay(out / name, load_flights([str(out)], scenario=scen))
+        links.append(f"[{scen}]({name})")
+    return (f"Watch every policy fly seed {seed} in 3D (self-contained pages, open in a browser): "
+            + " | ".join(links) + "\n\nAnother seed: `quadhover evaluate --policy P --scenario S --seed N "
+            "--out runs/P` for each policy P, then `quadhover replay runs/P1 runs/P2 ... --out replay.html`.\n")
+
+
 def run(cfg: CompareConfig) -> dict:
     """Run the comparison and write every output; returns the summary."""
     for scen in cfg.scenarios:
@@ -128,7 +145,8 @@ def run(cfg: CompareConfig) -> dict:
     table = markdown(summary, list(cfg.policies), cfg.episodes)
     out = Path(cfg.out)
     atomic_write_json(out / "config.json", asdict(cfg))
-    atomic_write_text(out / "scorecard.md", table + "\n")
+    replays = write_replays(out, results, list(cfg.policies), list(cfg.scenarios), seeds[0])
+    atomic_write_text(out / "scorecard.md", table + "\n" + replays)
     atomic_write_text(out / "scorecard.csv", rows_to_csv(rows))
     atomic_write_json(out / "scorecard.json", rows)
     atomic_write_json(out / "summary.json", summary)
