@@ -220,8 +220,8 @@ TEMPLATE = r"""<!DOCTYPE html>
       polyline(ctx, ring);
       ctx.lineWidth = 1;
       line(ctx, project(c), project([c[0], c[1], 0]));
-      const tp = project([c[0], c[1], c[2] + 0.45]);
-      if (tp) { ctx.fillStyle = "#444"; ctx.fillText(label, tp[0] - 3 * label.length, tp[1]); }
+      const tp = project([c[0], c[1], 0]);  // the lane's name on the ground, under its target
+      if (tp) { ctx.fillStyle = "#444"; ctx.fillText(label, tp[0] - 3.5 * label.length, tp[1] + 18); }
     }
   }
   const ROTORS = [[0, -1, 0], [-1, 0, 0], [0, 1, 0], [1, 0, 0]];  // rotor 1..4 in body FRD, times the arm; 4 is front
