@@ -28,6 +28,7 @@ from .compare import CompareConfig
 from .config import TrainConfig, field_docs
 from .errors import UserError
 from .evaluate import EvaluateConfig
+from .replay import ReplayConfig
 from .reproduce import ReproduceConfig
 from .robustness import RobustnessConfig
 from .sweep import SweepConfig
@@ -161,6 +162,19 @@ def _run_sweep(cfg) -> int:
     return run(cfg)
 
 
+def _run_replay(cfg) -> int:
+    from .replay import run
+
+    run(cfg)
+    return 0
+
+
+def _replay_arguments(parser: argparse.ArgumentParser) -> None:
+    from .replay import add_arguments
+
+    add_arguments(parser)
+
+
 @dataclass(frozen=True)
 class Subcommand:
     """A CLI subcommand: its config dataclass, the function running it, a one-line help."""
@@ -170,6 +184,8 @@ class Subcommand:
     help: str
     base_config: Callable[[dict[str, Any]], Any] | None = None
     """Given the options on the command line, the config they modify (default: ``config()``)."""
+    add_arguments: Callable[[argparse.ArgumentParser], None] | None = None
+    """Adds the subcommand's arguments (default: one ``--option`` per config field)."""
 
 
 SUBCOMMANDS: dict[str, Subcommand] = {
@@ -184,6 +200,9 @@ SUBCOMMANDS: dict[str, Subcommand] = {
                             "the paper's hover and gust experiments: Fig 13/14-style plots, paper-vs-ours table"),
     "sweep": Subcommand(SweepConfig, _run_sweep,
                         "a grid or Optuna search of train runs on Ray Tune (local or a cluster), rliable-style report"),
+    "replay": Subcommand(ReplayConfig, _run_replay,
+                         "one HTML page playing several policies' flights of one seeded episode in 3D",
+                         add_arguments=_replay_arguments),
 }
 """Subcommand name -> :class:`Subcommand`."""
 
@@ -197,7 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     for name, command in SUBCOMMANDS.items():
         doc = (command.config.__doc__ or "").strip()
         p = sub.add_parser(name, help=command.help, description=doc)
-        add_dataclass_arguments(p, command.config)
+        if command.add_arguments is not None:
+            command.add_arguments(p)
+        else:
+            add_dataclass_arguments(p, command.config)
     return parser
 
 

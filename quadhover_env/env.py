@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import weakref
 from typing import Any
 
 import gymnasium as gym
@@ -116,7 +117,9 @@ class QuadHoverEnv(gym.Env):
       off); ``effort_penalty``: the ``effort`` weight on sum_i (a_i - a_hover)^2 (default 0.05).
       Shorthands for ``reward_weights``; giving one and the same weight there is an error.
     * ``params``: :class:`~quadhover_env.params.QuadParams` replacing the vehicle's (default: its own).
-    * ``render_mode``: ``"rgb_array"`` (H x W x 3 uint8: side view and altitude trace) or ``"human"``.
+    * ``render_mode``: ``"rgb_array"`` (480 x 640 x 3 uint8: a 3D view of the vehicle, target and wind over
+      an altitude and attitude strip; see docs/rendering.md) or ``"human"`` (a window; warns once if
+      there is no display).
     * ``substeps``: RK4 sub-steps per 10 ms control step (an int in [1, 1000]).
 
     ``info`` holds ``time`` (s), ``wind`` (m/s, world frame), ``wind_model`` (its name),
@@ -189,6 +192,8 @@ class QuadHoverEnv(gym.Env):
             from .render import Renderer
 
             self._renderer = Renderer(self.scenario)
+            # a window is closed when the env is collected without close() (it would leak otherwise)
+            self._renderer_finalizer = weakref.finalize(self, self._renderer.close)
         self._renderer.record(float(self.sim.steps[0]) * self.sim.dt, self.sim.state[0], self.sim.wind[0])
 
     def render(self):
@@ -205,7 +210,7 @@ class QuadHoverEnv(gym.Env):
 
     def close(self):
         if self._renderer is not None:
-            self._renderer.close()
+            self._renderer_finalizer()  # Renderer.close, once
             self._renderer = None
 
 
