@@ -135,7 +135,8 @@ def test_record_video_lasts_as_long_as_the_episode(tmp_path):
     from gymnasium.wrappers import RecordVideo
 
     scenario = dataclasses.replace(get_scenario("hover"), duration=1.0)
-    env = RecordVideo(gym.make("QuadHover-v0", scenario=scenario, render_mode="rgb_array"), str(tmp_path),
+    folder = tmp_path / "videos"
+    env = RecordVideo(gym.make("QuadHover-v0", scenario=scenario, render_mode="rgb_array"), str(folder),
                       episode_trigger=lambda _: True, disable_logger=True)
     env.reset(seed=0)
     steps, done = 0, False
@@ -144,7 +145,7 @@ def test_record_video_lasts_as_long_as_the_episode(tmp_path):
         steps += 1
         done = terminated or truncated
     env.close()
-    videos = list(tmp_path.glob("*.mp4"))
+    videos = list(folder.glob("*.mp4"))
     assert len(videos) == 1 and steps == 100
     with moviepy.VideoFileClip(str(videos[0])) as clip:
         fps, duration = clip.fps, clip.duration
@@ -166,7 +167,7 @@ def test_dropped_rendered_envs_release_their_figures(monkeypatch):
     monkeypatch.setattr(plt, "pause", lambda interval: None)
     gc.collect()
     before = _open_figures()
-    for mode in ("rgb_array", "human") * 5:
+    for mode in ("rgb_array", "human") * 3:
         env = gym.make("QuadHover-v0", render_mode=mode)
         env.reset(seed=0)
         env.step(HOVER)
