@@ -21,6 +21,9 @@ __all__ = ["source_digest", "cache_dirs", "invalidate_stale_caches"]
 STAMP = "quadhover_sources.sha256"
 """Name of the stamp file, written in each cache directory."""
 
+UNCOMPILED = frozenset({"render"})
+"""Subpackages with no compiled code (the renderer): editing them does not invalidate the kernels."""
+
 
 def source_digest(roots) -> str:
     """SHA-256 over the relative paths and bytes of every ``.py`` file under ``roots`` (sorted)."""
@@ -28,7 +31,7 @@ def source_digest(roots) -> str:
     for root in roots:
         root = Path(root)
         for path in sorted(root.rglob("*.py")):
-            if "__pycache__" in path.parts:
+            if "__pycache__" in path.parts or UNCOMPILED.intersection(path.relative_to(root).parts[:-1]):
                 continue
             h.update(str(path.relative_to(root.parent)).encode())
             h.update(b"\0")

@@ -70,3 +70,14 @@ def test_an_edited_reward_weight_reaches_the_compiled_step(tmp_path):
     src = tmp_path / "quadhover_env" / "reward.py"
     src.write_text(src.read_text().replace("W_TILT = 0.5", "W_TILT = 5.0"))
     assert reward() < before
+
+
+def test_editing_the_renderer_keeps_the_compiled_kernels(tmp_path):
+    pkg = _fake_package(tmp_path)
+    (pkg / "render").mkdir()
+    (pkg / "render" / "scene.py").write_text("COLOR = 1\n")
+    before = jit_cache.source_digest([pkg])
+    (pkg / "render" / "scene.py").write_text("COLOR = 2\n")  # no compiled code lives there
+    assert jit_cache.source_digest([pkg]) == before
+    (pkg / "a.py").write_text("W = 3.0\n")
+    assert jit_cache.source_digest([pkg]) != before
