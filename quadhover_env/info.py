@@ -148,9 +148,12 @@ class LazyRow(dict):
         return key == "vehicle" and "vehicle" in info and bool(info["_vehicle"][self._j])
 
     def get(self, key, default=None):
-        if self._source is not None:
-            if key not in _STEP_KEY_SET and not self._has(key):
-                return default
+        source = self._source
+        if source is not None:
+            if key not in _STEP_KEY_SET:  # inlined _has: SB3 asks every info for "episode" at every step
+                extra = source[1]
+                if (extra is None or key not in extra) and (key != "vehicle" or not self._has(key)):
+                    return default
             self._fill()
         return dict.get(self, key, default)
 
