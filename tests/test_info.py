@@ -6,12 +6,11 @@ import copy
 import dataclasses
 import pickle
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
 import quadhover_env  # noqa: F401  (registers QuadHover-v0)
-from quadhover_env import QuadHoverVectorEnv, QuadParams, get_scenario
+from quadhover_env import QuadHoverEnv, QuadHoverVectorEnv, QuadParams, get_scenario
 from quadhover_env.info import RESET_KEYS, STEP_KEYS, row, rows
 from quadhover_env.spaces import omega_to_action
 
@@ -20,6 +19,23 @@ SHORT_TURBULENCE = dataclasses.replace(get_scenario("turbulence"), name="short_t
                                        start_position=(-1.0, 0.0, -1.0), start_tilt=0.3)
 """25 steps, airborne, random tilt and Dryden wind: time limits, crashes and resets come fast, and the
 start state, the wind and (randomised) the vehicle differ from episode to episode."""
+
+
+class Single:
+    """``gym.make("QuadHover-v0", ...)``: the env with Gymnasium's TimeLimit, written out here because rl_zoo3,
+    once imported (tests/test_rl_zoo.py), replaces Gymnasium's TimeLimit with one that edits the info."""
+
+    def __init__(self, scenario, **kwargs):
+        self.env, self.limit, self.t = QuadHoverEnv(scenario, **kwargs), scenario.max_episode_steps, 0
+
+    def reset(self, **kwargs):
+        self.t = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.t += 1
+        return obs, reward, terminated, truncated or self.t >= self.limit, info
 
 
 def copy_info(info: dict, i: int) -> dict:
@@ -45,7 +61,7 @@ def assert_same_info(vector_info: dict, single_info: dict, where: str) -> None:
 def test_vector_copy_infos_equal_single_env_infos_through_resets(mode):
     n, steps, seed = 4, 120, 21
     venv = QuadHoverVectorEnv(n, SHORT_TURBULENCE, autoreset_mode=mode, randomize="realistic")
-    singles = [gym.make("QuadHover-v0", scenario=SHORT_TURBULENCE, randomize="realistic") for _ in range(n)]
+    singles = [Single(SHORT_TURBULENCE, randomize="realistic") for _ in range(n)]
     vobs, vinfo = venv.reset(seed=seed)
     for i, env in enumerate(singles):
         obs, info = env.reset(seed=seed + i)
@@ -100,7 +116,7 @@ def test_vector_reset_info_without_seed_continues_each_stream():
     venv = QuadHoverVectorEnv(2, SHORT_TURBULENCE, randomize="realistic")
     venv.reset(seed=[5, 6])
     _, second = venv.reset(seed=[None, 9])  # copy 0 continues its stream, copy 1 restarts with 9
-    single = gym.make("QuadHover-v0", scenario=SHORT_TURBULENCE, randomize="realistic")
+    single = Single(SHORT_TURBULENCE, randomize="realistic")
     single.reset(seed=5)
     assert_same_info(copy_info(second, 0), single.reset()[1], "copy 0")
     assert_same_info(copy_info(second, 1), single.reset(seed=9)[1], "copy 1")
