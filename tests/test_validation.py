@@ -59,6 +59,17 @@ def test_each_bad_field_is_named_in_a_value_error(cls, field):
     assert "\n" not in message
 
 
+SMALL = {
+    "train": ["--scenario", "hover", "--timesteps", "256", "--n-envs", "4", "--n-steps", "64", "--batch-size", "64",
+              "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--verbose", "0"],
+    "evaluate": ["--policy", "lqr", "--scenario", "tilted", "--episodes", "1"],
+    "compare": ["--policies", "lqr", "--scenarios", "tilted", "--episodes", "1", "--no-plots"],
+    "robustness": ["--policies", "lqr", "--scenarios", "hover", "--grid", "nominal", "--episodes", "1",
+                   "--max-steps", "10", "--no-plots"],
+}
+"""Valid, quick settings (were the bad option accepted, the command would finish fast and the test fail)."""
+
+
 @pytest.mark.parametrize("argv, message", [
     (["train", "--seed", "-1"], "--seed must be an integer in [0, 2147483647], got -1"),
     (["train", "--learning-rate", "nan"], "--learning-rate must be a finite number > 0, got nan"),
@@ -77,7 +88,7 @@ def test_each_bad_field_is_named_in_a_value_error(cls, field):
 ])
 def test_cli_bad_options_are_one_line_errors(argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code = main(argv)
+    code = main([argv[0], *SMALL[argv[0]], *argv[1:]])  # the bad option comes last, so it wins
     err = capsys.readouterr().err.strip()
     assert code == 2, err
     lines = err.splitlines()
