@@ -126,8 +126,8 @@ def resume_config(resume: str | Path, **changes) -> TrainConfig:
     """The config to continue the run at ``resume`` with: its config.json, then ``changes``
     (only :data:`RESUMABLE` fields may differ; see :func:`check_resume_changes`)."""
     run_dir, base = read_run_config(resume)
-    cfg = dataclasses.replace(base, resume=str(resume), out=str(run_dir), overwrite=False,
-                              timesteps=TrainConfig.timesteps, **changes)
+    cfg = dataclasses.replace(base, **{"resume": str(resume), "out": str(run_dir), "overwrite": False,
+                                       "timesteps": TrainConfig.timesteps, **changes})
     check_resume_changes(cfg, base, run_dir)
     return cfg
 
