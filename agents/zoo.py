@@ -1,0 +1,213 @@
+"""rl-baselines3-zoo with QuadHover-v0 registered, and QuadHover's scorecard for the agents it trains.
+
+    python -m agents.zoo train --algo sac --env QuadHover-v0 -conf agents/hyperparams/sac.yml
+    python -m agents.zoo enjoy --algo sac --env QuadHover-v0 -f logs/
+    python -m agents.zoo record_video --algo sac --env QuadHover-v0 -f logs/ -n 1000
+    python -m agents.zoo score --algo sac -f logs/ --scenario hover --episodes 10
+
+The first word names an rl-zoo3 script (:data:`ZOO_SCRIPTS`); the rest are that script's own
+arguments, passed through unchanged. The module imports :mod:`quadhover_env` (which registers
+``QuadHover-v0``) and then runs the script as ``python -m rl_zoo3.<script>`` would. That is what
+``rl_zoo3.record_video`` needs: unlike ``train`` and ``enjoy`` it has no ``--gym-packages`` option,
+so run directly it fails with ``NameNotFound: Environment QuadHover doesn't exist``.
+
+``score`` flies a trained rl-zoo agent (any of its algorithms, with the ``VecNormalize`` statistics
+rl-zoo saved beside it) on seeded episodes through :func:`quadhover_env.rollout.rollout` and prints
+the mean of the benchmark's metrics (:mod:`quadhover_env.scoring`), the same numbers
+``quadhover evaluate`` reports for its own models. ``--untrained`` scores a freshly initialised
+agent with the run's hyperparameters instead (the baseline a trained agent must beat).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import runpy
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import UserError
+
+ZOO_SCRIPTS = {
+    "train": "rl_zoo3.train",
+    "enjoy": "rl_zoo3.enjoy",
+    "record_video": "rl_zoo3.record_video",
+    "record_training": "rl_zoo3.record_training",
+}
+"""Script name -> the rl_zoo3 module run as ``__main__`` with the remaining arguments."""
+
+SCORE_METRICS = ("crashed", "iae", "settling_time", "steady_state_error", "attitude_rms", "horizontal_drift")
+"""Metrics ``score`` prints (means over episodes; every metric is in the JSON it writes with ``--out``)."""
+
+EXIT_USAGE = 2
+
+
+def run_zoo_script(script: str, args: Sequence[str]) -> None:
+    """Run rl-zoo3's ``script`` with command-line ``args``, QuadHover-v0 registered first.
+
+    Raises UserError for an unknown script or if rl-zoo3 is not installed. A script that exits
+    (argparse errors, ``--help``) raises SystemExit with its own code, as it would run directly.
+    """
+    if script not in ZOO_SCRIPTS:
+        raise UserError(f"unknown script {script!r}; valid: {', '.join([*ZOO_SCRIPTS, 'score'])}")
+    _require_rl_zoo3()
+    import quadhover_env  # noqa: F401  (registers QuadHover-v0)
+
+    module = ZOO_SCRIPTS[script]
+    saved = sys.argv
+    sys.argv = [module, *args]
+    try:
+        runpy.run_module(module, run_name="__main__", alter_sys=True)
+    finally:
+        sys.argv = saved
+
+
+def has_rl_zoo3() -> bool:
+    """Whether rl-zoo3 is importable (it is an optional dependency)."""
+    import importlib.util
+
+    return importlib.util.find_spec("rl_zoo3") is not None
+
+
+def _require_rl_zoo3() -> None:
+    try:
+        import rl_zoo3  # noqa: F401
+    except ImportError:
+        raise UserError("rl-zoo3 is not installed: pip install rl_zoo3 (see docs/ecosystem.md)") from None
+
+
+def find_run(folder: str | Path, algo: str, exp_id: int = 0, env_id: str = "QuadHover-v0") -> Path:
+    """rl-zoo's run directory ``folder/algo/env_id_<exp_id>`` (exp_id 0: the newest)."""
+    root = Path(folder) / algo
+    runs = sorted((int(p.name.rsplit("_", 1)[1]), p) for p in root.glob(f"{env_id}_*")
+                  if p.name.rsplit("_", 1)[1].isdigit())
+    if exp_id == 0:
+        if not runs:
+            raise UserError(f"no rl-zoo run of {env_id} in {root}")
+        return runs[-1][1]
+    for i, p in runs:
+        if i == exp_id:
+            return p
+    raise UserError(f"no run {env_id}_{exp_id} in {root}")
+
+
+def load_zoo_policy(run: Path, algo: str, checkpoint: int | None = None, untrained: bool = False,
+                    env_id: str = "QuadHover-v0"):
+    """A ``predict`` policy (:class:`agents.policies.NormalizedSB3Policy`) from an rl-zoo run.
+
+    The model is ``run/<env_id>.zip`` (or the checkpoint ``rl_model_<steps>_steps.zip``) and its
+    observation normaliser ``run/<env_id>/vecnormalize.pkl`` (``rl_model_vecnormalize_<steps>_steps.pkl``).
+    ``untrained``: the same algorithm and policy architecture, freshly initialised (seed 0), with an
+    identity normaliser.
+    """
+    import pickle
+
+    from rl_zoo3.utils import ALGOS
+
+    from .policies import NormalizedSB3Policy
+
+    if algo not in ALGOS:
+        raise UserError(f"unknown algo {algo!r}; valid: {', '.join(ALGOS)}")
+    if checkpoint is None:
+        model_path, stats_path = run / f"{env_id}.zip", run / env_id / "vecnormalize.pkl"
+    else:
+        model_path = run / f"rl_model_{checkpoint}_steps.zip"
+        stats_path = run / f"rl_model_vecnormalize_{checkpoint}_steps.pkl"
+    if not model_path.is_file():
+        raise UserError(f"model file not found: {model_path}")
+    cls = ALGOS[algo]
+    kwargs = {"buffer_size": 1} if "buffer_size" in cls.__init__.__code__.co_varnames else {}
+    model = cls.load(model_path, device="cpu", **kwargs)
+    if stats_path.is_file():
+        with open(stats_path, "rb") as f:
+            normalizer = pickle.load(f)
+        normalizer.training = False
+    else:
+        normalizer = _IdentityNormalizer()
+    if untrained:
+        model = cls(type(model.policy), model.env if model.env is not None else _spaces_env(model), seed=0,
+                    policy_kwargs=model.policy_kwargs, device="cpu", **kwargs)
+        normalizer = _IdentityNormalizer()
+    name = f"{algo}-untrained" if untrained else f"{algo}:{model_path.name}"
+    return NormalizedSB3Policy(model, normalizer, name=name)
+
+
+class _IdentityNormalizer:
+    """Stands in for VecNormalize when a run was trained without observation normalisation."""
+
+    def normalize_obs(self, obs):
+        return obs
+
+
+def _spaces_env(model):
+    import gymnasium as gym
+    import numpy as np
+
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class _Spaces(gym.Env):
+        observation_space, action_space = model.observation_space, model.action_space
+
+        def reset(self, *, seed=None, options=None):
+            return np.zeros(self.observation_space.shape, np.float32), {}
+
+    return DummyVecEnv([_Spaces])
+
+
+def score_run(algo: str, folder: str | Path, scenario: str = "hover", episodes: int = 10, seed: int = 0,
+              exp_id: int = 0, checkpoint: int | None = None, untrained: bool = False) -> dict:
+    """The scorecard summary (:func:`quadhover_env.scoring.summarize`) of an rl-zoo agent."""
+    from quadhover_env.scoring import summarize
+
+    from .evaluate import evaluate_policy, seeds_for
+
+    policy = load_zoo_policy(find_run(folder, algo, exp_id), algo, checkpoint, untrained)
+    seeds = seeds_for(episodes, seed)
+    _, scores = evaluate_policy(policy, scenario, seeds)
+    return summarize(scores)
+
+
+def _score_main(argv: Sequence[str]) -> int:
+    p = argparse.ArgumentParser(prog="python -m agents.zoo score",
+                                description="QuadHover scorecard of an agent trained by rl-zoo3.")
+    p.add_argument("--algo", required=True, help="rl-zoo algorithm (ppo, sac, td3, ...)")
+    p.add_argument("-f", "--folder", default="logs", help="rl-zoo log folder (its --log-folder)")
+    p.add_argument("--exp-id", type=int, default=0, help="run number (0: the newest)")
+    p.add_argument("--checkpoint", type=int, default=None, help="score rl_model_<steps>_steps.zip instead")
+    p.add_argument("--untrained", action="store_true", help="score a freshly initialised agent instead")
+    p.add_argument("--scenario", default="hover")
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=None, help="write the full summary here as JSON")
+    a = p.parse_args(argv)
+    _require_rl_zoo3()
+    summary = score_run(a.algo, a.folder, a.scenario, a.episodes, a.seed, a.exp_id, a.checkpoint, a.untrained)
+    line = "  ".join(f"{k}={summary[k].get('mean', float('nan')):.4g}" for k in SCORE_METRICS)
+    print(f"{a.algo} {a.scenario} ({a.episodes} episodes): {line}")
+    if a.out:
+        from .atomic import atomic_write_text
+
+        atomic_write_text(Path(a.out), json.dumps(summary, indent=2))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(__doc__.strip().split("\n\n")[1] if argv else "usage: python -m agents.zoo SCRIPT [ARGS...]; "
+              f"SCRIPT: {', '.join([*ZOO_SCRIPTS, 'score'])}", file=sys.stderr)
+        return 0 if argv else EXIT_USAGE
+    script, rest = argv[0], argv[1:]
+    try:
+        if script == "score":
+            return _score_main(rest)
+        run_zoo_script(script, rest)
+    except UserError as e:
+        print(f"agents.zoo {script}: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return EXIT_USAGE
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
