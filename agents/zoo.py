@@ -109,6 +109,9 @@ def load_zoo_policy(run: Path, algo: str, checkpoint: int | None = None, untrain
 
     if algo not in ALGOS:
         raise UserError(f"unknown algo {algo!r}; valid: {', '.join(ALGOS)}")
+    cls = ALGOS[algo]
+    if untrained:
+        return NormalizedSB3Policy(_untrained_model(run, cls, env_id), _IdentityNormalizer(), name=f"{algo}-untrained")
     if checkpoint is None:
         model_path, stats_path = run / f"{env_id}.zip", run / env_id / "vecnormalize.pkl"
     else:
@@ -116,21 +119,52 @@ def load_zoo_policy(run: Path, algo: str, checkpoint: int | None = None, untrain
         stats_path = run / f"rl_model_vecnormalize_{checkpoint}_steps.pkl"
     if not model_path.is_file():
         raise UserError(f"model file not found: {model_path}")
-    cls = ALGOS[algo]
-    kwargs = {"buffer_size": 1} if "buffer_size" in cls.__init__.__code__.co_varnames else {}
-    model = cls.load(model_path, device="cpu", **kwargs)
+    model = cls.load(model_path, device="cpu", **_no_buffer(cls))
     if stats_path.is_file():
         with open(stats_path, "rb") as f:
             normalizer = pickle.load(f)
         normalizer.training = False
+    elif _run_hyperparams(run, env_id).get("normalize"):
+        # rl-zoo3's checkpoints do not save the VecNormalize statistics of their time; the final
+        # ones would give the checkpoint inputs it never saw
+        raise UserError(f"no observation statistics for {model_path.name} (rl-zoo3 saves them only with "
+                        f"the final model, {env_id}/vecnormalize.pkl): score the final model")
     else:
-        normalizer = _IdentityNormalizer()
-    if untrained:
-        model = cls(type(model.policy), model.env if model.env is not None else _spaces_env(model), seed=0,
-                    policy_kwargs=model.policy_kwargs, device="cpu", **kwargs)
-        normalizer = _IdentityNormalizer()
-    name = f"{algo}-untrained" if untrained else f"{algo}:{model_path.name}"
-    return NormalizedSB3Policy(model, normalizer, name=name)
+        normalizer = _IdentityNormalizer()  # trained without normalize
+    return NormalizedSB3Policy(model, normalizer, name=f"{algo}:{model_path.name}")
+
+
+def _no_buffer(cls) -> dict:
+    """Off-policy algorithms: a replay buffer of 1 (scoring needs none)."""
+    import inspect
+
+    return {"buffer_size": 1} if "buffer_size" in inspect.signature(cls.__init__).parameters else {}
+
+
+def _run_hyperparams(run: Path, env_id: str) -> dict:
+    """The hyperparameters rl-zoo3 saved in ``run/<env_id>/config.yml``."""
+    import yaml
+
+    config = run / env_id / "config.yml"
+    if not config.is_file():
+        raise UserError(f"run configuration not found: {config}")
+    return dict(yaml.load(config.read_text(), Loader=yaml.UnsafeLoader))
+
+
+def _untrained_model(run: Path, cls, env_id: str):
+    """``cls`` freshly initialised (seed 0) with the policy and architecture in the run's ``config.yml``."""
+    import gymnasium as gym
+    import torch.nn as nn  # noqa: F401  (rl-zoo's policy_kwargs strings name nn.Tanh etc.)
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import quadhover_env  # noqa: F401
+
+    hp = _run_hyperparams(run, env_id)
+    policy_kwargs = hp.get("policy_kwargs") or {}
+    if isinstance(policy_kwargs, str):
+        policy_kwargs = eval(policy_kwargs)  # as rl-zoo3 does with the same string
+    env = DummyVecEnv([lambda: gym.make(env_id)])
+    return cls(hp.get("policy", "MlpPolicy"), env, seed=0, policy_kwargs=policy_kwargs, device="cpu", **_no_buffer(cls))
 
 
 class _IdentityNormalizer:
@@ -138,21 +172,6 @@ class _IdentityNormalizer:
 
     def normalize_obs(self, obs):
         return obs
-
-
-def _spaces_env(model):
-    import gymnasium as gym
-    import numpy as np
-
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    class _Spaces(gym.Env):
-        observation_space, action_space = model.observation_space, model.action_space
-
-        def reset(self, *, seed=None, options=None):
-            return np.zeros(self.observation_space.shape, np.float32), {}
-
-    return DummyVecEnv([_Spaces])
 
 
 def score_run(algo: str, folder: str | Path, scenario: str = "hover", episodes: int = 10, seed: int = 0,

@@ -170,6 +170,14 @@ def test_score_flies_the_trained_agent_and_an_untrained_one(trained):
     assert not np.allclose(normalized, obs)  # the run's VecNormalize statistics are applied
     np.testing.assert_allclose(policy.predict(obs)[0], policy.model.predict(normalized, deterministic=True)[0])
 
+    import shutil
+
+    from agents.errors import UserError
+
+    shutil.copy(run / f"{ENV_ID}.zip", run / "rl_model_400_steps.zip")  # rl-zoo3 checkpoints hold no statistics
+    with pytest.raises(UserError, match="no observation statistics for rl_model_400_steps.zip"):
+        zoo.load_zoo_policy(run, "td3", checkpoint=400)
+
     summary = zoo.score_run("td3", log, "hover", episodes=1)
     _, direct = evaluate_policy(NormalizedSB3Policy(policy.model, policy.normalizer), "hover", [0])
     assert json.dumps(summary) == json.dumps(summarize(direct))  # NaN-safe equality
