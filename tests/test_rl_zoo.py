@@ -20,6 +20,7 @@ import yaml
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.vec_env import VecNormalize
 
+import quadhover_env  # noqa: F401  (registers QuadHover-v0)
 from agents import zoo
 
 ROOT = Path(__file__).resolve().parents[1]
