@@ -214,9 +214,12 @@ def _score_main(argv: Sequence[str]) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__.strip().split("\n\n")[1] if argv else "usage: python -m agents.zoo SCRIPT [ARGS...]; "
-              f"SCRIPT: {', '.join([*ZOO_SCRIPTS, 'score'])}", file=sys.stderr)
-        return 0 if argv else EXIT_USAGE
+        usage = f"usage: python -m agents.zoo SCRIPT [ARGS...]; SCRIPT: {', '.join([*ZOO_SCRIPTS, 'score'])}"
+        if not argv:
+            print(usage, file=sys.stderr)
+            return EXIT_USAGE
+        print(usage + "\n\n" + __doc__.strip().split("\n\n")[1])
+        return 0
     script, rest = argv[0], argv[1:]
     try:
         if script == "score":
