@@ -178,7 +178,7 @@ def test_failing_trial_is_reported_and_resume_runs_only_the_rest(tmp_path, ray_s
     assert done.is_file() and not (out / "trials" / "0001-seed=1").exists()
     report = (out / "sweep.md").read_text()
     assert "1 trials finished, 1 failed" in report
-    assert "quadhover train exited with code 2" in report and "--n-envs must be a positive integer" in report
+    assert "quadhover train exited with code 2" in report and "--n-envs must be an integer" in report
     error = json.loads((out / "errors" / "0001-seed=1.json").read_text())
     assert "Traceback" in error["traceback"] and error["varying"] == {"seed": 1}
     for name in ("aggregate.json", "aggregate.csv", "improvement.csv", "profiles.csv", "episodes.csv",
