@@ -153,6 +153,11 @@ class TrainConfig:
     evaluation scorecard does not use the reward."""
     effort_penalty: float = W_EFFORT
     """Reward weight on sum_i (a_i - a_hover)^2, the rotor effort (the env's default 0.05). Training only."""
+    train_episode_s: float = 0.0
+    """Time limit of a *training* episode, s (0: each scenario's own duration, 10-30 s). Shorter
+    episodes mean more resets, so more take-offs and airborne starts per sample; a cut episode is
+    a time-out (truncated, its value bootstrapped), not a failure. Evaluation and the scorecard
+    always fly the full scenario. Training only."""
     out: str = ""
     """Output directory (default runs/<algo>_<scenario>_s<seed>); created if missing."""
     resume: str = ""

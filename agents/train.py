@@ -68,6 +68,9 @@ def validate(cfg: TrainConfig) -> tuple:
     for name in ("eval_freq", "checkpoint_freq", "learning_starts"):
         if getattr(cfg, name) < 0:
             raise UserError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(cfg, name)}")
+    if not cfg.train_episode_s >= 0 or cfg.train_episode_s == float("inf"):
+        raise UserError(f"--train-episode-s must be a finite number of seconds >= 0 (0: the scenario's), "
+                        f"got {cfg.train_episode_s}")
     if cfg.learning_rate <= 0:
         raise UserError(f"--learning-rate must be > 0, got {cfg.learning_rate}")
     if not 0 < cfg.gamma <= 1 or not 0 <= cfg.gae_lambda <= 1:
@@ -129,6 +132,13 @@ def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return dict(net_arch=dict(pi=net, qf=net), activation_fn=act, log_std_init=cfg.log_std_init)
 
 
+def train_episode_steps(seconds: float) -> int:
+    """``--train-episode-s`` in control steps (10 ms each), at least 1."""
+    from quadhover_env.scenarios import DT
+
+    return max(int(round(seconds / DT)), 1)
+
+
 def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | None):
     """(training env, eval env, eval adapter): both VecNormalize(VecMonitor(adapter))."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -137,7 +147,8 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
     opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
-    train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **opts), str(monitor_file),
+    train_opts = dict(opts, max_episode_steps=train_episode_steps(cfg.train_episode_s)) if cfg.train_episode_s else opts
+    train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **train_opts), str(monitor_file),
                                info_keywords=("termination",))
     if vn_path is None:
         train_env = VecNormalize(train_monitor, norm_obs=True, norm_reward=cfg.norm_reward, gamma=cfg.gamma)
@@ -183,8 +194,10 @@ def run_train(cfg: TrainConfig) -> int:
     from .atomic import atomic_write_json
     from .callbacks import AtomicCheckpointCallback, HoverEvalCallback, StopOnSignal
     from .checkpoints import save_checkpoint, save_model, save_vecnormalize
+    from .fast_start import skip_dynamo_disable_wrappers, without_torch_compiler
 
     torch.set_num_threads(cfg.torch_threads)
+    skip_dynamo_disable_wrappers()  # agents/fast_start.py: ~1 s less start-up
     algo_cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
     out.mkdir(parents=True, exist_ok=True)
 
@@ -204,6 +217,7 @@ def run_train(cfg: TrainConfig) -> int:
         train_env, eval_env, eval_adapter = make_envs(cfg, out, data_steps, vn_path)
         model = algo_cls.load(model_path, env=train_env, device=cfg.device, **algo_kwargs(cfg))
         model.set_random_seed(cfg.seed + model.num_timesteps)  # a new, reproducible stream for the new envs
+    without_torch_compiler(model)
     model.set_logger(_make_logger(out, cfg.verbose))
     start_steps = model.num_timesteps
     atomic_write_json(out / "config.json", dict(to_json_dict(cfg), resumed_from=str(resume[0]) if resume else None,

@@ -1,88 +1,256 @@
 """Wall time from scratch to the first PPO checkpoint that beats the paper-literal fuzzy controller on `gust`.
 
-    python benchmarks/bench_time_to_beat.py [--timesteps 500000] [--checkpoint-every 20000] [--seed 0]
-    python benchmarks/bench_time_to_beat.py --n-envs 512 --n-steps 128 --batch-size 2048 --n-epochs 2 \
-        --learning-rate 6e-4 --timesteps 10000000 --checkpoint-every 1000000     # the many-env setting
+    python benchmarks/bench_time_to_beat.py --seeds 0,1,2,3,4                 # the shipped defaults
+    python benchmarks/bench_time_to_beat.py --seeds 0,1 -- --n-epochs 5      # extra `quadhover train` options
+    python benchmarks/bench_time_to_beat.py --seeds 0 --cold                 # on an empty numba cache
 
-Trains ``quadhover train`` with its defaults (``--scenario all``: PPO trained on ``gust`` alone,
-where all 20 envs start identically on the ground, crashed every evaluation up to 300 k steps,
-while the scenario mix, whose ``tilted`` starts in the air, hovers by ~300 k), a checkpoint every
-``--checkpoint-every`` steps and no periodic evaluation (so the clock measures training alone).
-Afterwards every checkpoint is scored on the gust scenario (the same seeds for PPO and the fuzzy
-controller) and the wall time at which the first one beating the fuzzy controller on both the gust
-peak deviation and the altitude IAE was written is reported, with zero crashes required.
+For each seed, ``quadhover train --seed S --checkpoint-freq K --eval-freq 0 --timesteps BUDGET``
+(plus any options after ``--``) is launched as a subprocess; the clock starts just before the
+launch, so interpreter start-up, imports and numba compilation (or cache loading) count. While it
+trains, every new checkpoint is scored on the `gust` scenario (seeds 0-4, the same episodes the
+fuzzy controller flies) with the training process *suspended* (SIGSTOP .. SIGCONT): the time spent
+scoring is subtracted from the wall time of every later checkpoint, so scoring is not on the clock
+and does not compete for the CPU. A checkpoint's wall time is its file's modification time minus
+the launch time minus the suspended time before it.
+
+A checkpoint *beats* the fuzzy controller when it has 0 crashes and both a lower gust peak
+deviation and a lower altitude IAE (worst over the 5 episodes, for both policies). The first one
+that beats it ends the run (the trainer is killed), unless ``--full`` (train the whole budget and
+score every checkpoint: the sample-efficiency curve, ``benchmarks/sample_efficiency.py``).
+
+Reported per seed: steps and wall time to beat, training throughput (env-steps/s between the first
+and the last checkpoint, so start-up is excluded) and the start-up time (launch to the first
+checkpoint minus the time to collect it at that throughput); then the median and max over seeds,
+and the machine's load average (``os.getloadavg``) at the start and end of each run, because wall
+times on a shared machine are inflated by the other processes.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import re
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from agents.config import TrainConfig
-from agents.policies import load_sb3_policy, make_policy
-from agents.train import run_train
-from quadhover_env.rollout import rollout
-from quadhover_env.scoring import score
-
-SEEDS = list(range(5))
+GUST_SEEDS = list(range(5))
+"""Episode seeds of the gust scorecard (the same for PPO and the fuzzy controller)."""
+_STEPS_RE = re.compile(r"^rl_model_(\d+)_steps\.zip$")
 
 
 def gust_score(policy) -> dict[str, float]:
-    s = score(rollout(policy, "gust", SEEDS))
-    return {"peak": float(np.nanmax(s["gust_peak_deviation"])), "iae": float(np.max(s["iae"])),
-            "crashes": int(s["crashed"].sum())}
+    """Worst gust peak deviation (m), worst IAE (m s) and crash count over the 5 gust episodes."""
+    from quadhover_env.rollout import rollout
+    from quadhover_env.scoring import score
+
+    s = score(rollout(policy, "gust", GUST_SEEDS))
+    peak = s["gust_peak_deviation"]
+    return {"peak": float(np.nanmax(peak)) if np.isfinite(peak).any() else float("inf"),
+            "iae": float(np.max(s["iae"])), "crashes": int(s["crashed"].sum())}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--timesteps", type=int, default=500_000)
-    parser.add_argument("--checkpoint-every", type=int, default=20_000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--scenario", default="all", help="training scenario(s), as for quadhover train")
-    for name in ("n_envs", "n_steps", "batch_size", "n_epochs", "learning_rate"):
-        default = getattr(TrainConfig, name)
-        parser.add_argument(f"--{name.replace('_', '-')}", type=type(default), default=default,
-                            help=f"as for quadhover train (default {default})")
-    args = parser.parse_args()
+def beats(s: dict[str, float], ref: dict[str, float]) -> bool:
+    """0 crashes, lower peak deviation and lower IAE than ``ref``."""
+    return s["crashes"] == 0 and s["peak"] < ref["peak"] and s["iae"] < ref["iae"]
 
-    fuzzy = gust_score(make_policy("fuzzy"))
-    with tempfile.TemporaryDirectory() as tmp:
+
+def fuzzy_reference() -> dict[str, float]:
+    from agents.policies import make_policy
+
+    return gust_score(make_policy("fuzzy"))
+
+
+@dataclass
+class Checkpoint:
+    steps: int
+    wall: float
+    """s from the launch, without the time the trainer was suspended for scoring."""
+    score: dict[str, float]
+    beats: bool
+
+
+@dataclass
+class SeedResult:
+    seed: int
+    command: list[str]
+    checkpoints: list[Checkpoint] = field(default_factory=list)
+    load_start: float = 0.0
+    load_end: float = 0.0
+    returncode: int | None = None
+
+    @property
+    def first_beat(self) -> Checkpoint | None:
+        return next((c for c in self.checkpoints if c.beats), None)
+
+    @property
+    def throughput(self) -> float:
+        """env-steps/s between the first and the last checkpoint (nan with fewer than 2)."""
+        c = self.checkpoints
+        if len(c) < 2 or c[-1].wall <= c[0].wall:
+            return float("nan")
+        return (c[-1].steps - c[0].steps) / (c[-1].wall - c[0].wall)
+
+    @property
+    def startup(self) -> float:
+        """Launch to the first checkpoint, minus collecting its steps at :attr:`throughput`, s."""
+        if not self.checkpoints or not np.isfinite(self.throughput):
+            return float("nan")
+        return self.checkpoints[0].wall - self.checkpoints[0].steps / self.throughput
+
+
+def train_command(seed: int, out: Path, timesteps: int, checkpoint_every: int, extra: list[str]) -> list[str]:
+    exe = shutil.which("quadhover")
+    head = [exe] if exe else [sys.executable, "-m", "agents.cli"]
+    return [*head, "train", "--seed", str(seed), "--out", str(out), "--timesteps", str(timesteps),
+            "--checkpoint-freq", str(checkpoint_every), "--eval-freq", "0", "--verbose", "0",
+            "--no-progress-bar", *extra]
+
+
+def run_seed(seed: int, timesteps: int, checkpoint_every: int, extra: list[str], ref: dict[str, float],
+             full: bool = False, env: dict[str, str] | None = None, log=print) -> SeedResult:
+    """Train one seed in a subprocess, scoring checkpoints as they appear with the trainer suspended."""
+    from agents.policies import load_sb3_policy
+
+    with tempfile.TemporaryDirectory(prefix="ttb_") as tmp:
         out = Path(tmp) / "run"
-        cfg = TrainConfig(scenario=args.scenario, timesteps=args.timesteps, seed=args.seed, out=str(out),
-                          checkpoint_freq=args.checkpoint_every, eval_freq=0, progress_bar=False, verbose=0,
-                          n_envs=args.n_envs, n_steps=args.n_steps, batch_size=args.batch_size,
-                          n_epochs=args.n_epochs, learning_rate=args.learning_rate)
-        start = time.time()
-        run_train(cfg)
-        total = time.time() - start
-        found = None
-        rows = []
-        checkpoints = sorted((out / "checkpoints").glob("*_steps.zip"),
-                             key=lambda p: int(re.search(r"_(\d+)_steps", p.name).group(1)))
-        for path in checkpoints:
-            steps = int(re.search(r"_(\d+)_steps", path.name).group(1))
-            wall = path.stat().st_mtime - start
-            s = gust_score(load_sb3_policy(path))
-            beats = s["crashes"] == 0 and s["peak"] < fuzzy["peak"] and s["iae"] < fuzzy["iae"]
-            rows.append((steps, wall, s, beats))
-            if beats and found is None:
-                found = (steps, wall, s)
-                break
-    print(f"fuzzy (paper) on gust: peak deviation {fuzzy['peak']:.3f} m, IAE {fuzzy['iae']:.3f} m.s")
-    print("| steps | wall time, s | crashes | gust peak deviation, m | IAE, m.s | beats fuzzy |")
-    print("|---:|---:|---:|---:|---:|:---:|")
-    for steps, wall, s, beats in rows:
-        print(f"| {steps:,} | {wall:.1f} | {s['crashes']} | {s['peak']:.3f} | {s['iae']:.3f} | {'yes' if beats else 'no'} |")
-    if found:
-        print(f"first checkpoint beating the fuzzy controller: {found[0]:,} steps, {found[1]:.1f} s wall time "
-              f"from scratch (training ran {total:.1f} s in all)")
-    else:
-        print(f"no checkpoint within {args.timesteps:,} steps beat the fuzzy controller ({total:.1f} s)")
+        cmd = train_command(seed, out, timesteps, checkpoint_every, extra)
+        result = SeedResult(seed, cmd, load_start=os.getloadavg()[0])
+        ckdir = out / "checkpoints"
+        seen: set[int] = set()
+        suspended: list[tuple[float, float]] = []  # (from, to) wall-clock intervals the trainer was stopped
+        t0 = time.time()
+        errfile = open(Path(tmp) / "stderr.txt", "w+b")
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=errfile)
+
+        def pending() -> list[tuple[int, Path]]:
+            found = []
+            for p in ckdir.glob("rl_model_*_steps.zip") if ckdir.is_dir() else ():
+                m = _STEPS_RE.match(p.name)
+                if m and int(m[1]) not in seen and (ckdir / f"rl_model_vecnormalize_{m[1]}_steps.pkl").is_file():
+                    found.append((int(m[1]), p))
+            return sorted(found)
+
+        try:
+            done = False
+            while not done:
+                running = proc.poll() is None
+                new = pending()
+                if not new and not running:
+                    break
+                if not new:
+                    time.sleep(0.05)
+                    continue
+                stop_at = time.time()
+                if running:
+                    proc.send_signal(signal.SIGSTOP)
+                try:
+                    for steps, path in new:
+                        seen.add(steps)
+                        mtime = path.stat().st_mtime
+                        wall = mtime - t0 - sum(b - a for a, b in suspended if b <= mtime)
+                        s = gust_score(load_sb3_policy(path))
+                        c = Checkpoint(steps, wall, s, beats(s, ref))
+                        result.checkpoints.append(c)
+                        log(f"  seed {seed}: {steps:>8,} steps {wall:6.1f} s  crashes {s['crashes']} "
+                            f"peak {s['peak']:.3f} IAE {s['iae']:.3f}{'  BEATS' if c.beats else ''}")
+                        if c.beats and not full:
+                            done = True
+                            break
+                finally:
+                    if running:
+                        proc.send_signal(signal.SIGCONT)
+                    suspended.append((stop_at, time.time()))
+        finally:  # also on an exception or SIGTERM: never leave the trainer behind
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGCONT)
+                proc.kill()
+        result.returncode = proc.wait()
+        errfile.seek(0)
+        err = errfile.read().decode(errors="replace")
+        errfile.close()
+        if proc.returncode not in (0, -signal.SIGKILL):
+            log(f"  seed {seed}: quadhover train exited {proc.returncode}: {err[-2000:]}")
+        result.load_end = os.getloadavg()[0]
+    return result
+
+
+def summarize(results: list[SeedResult], timesteps: int) -> dict:
+    beat = [r.first_beat for r in results]
+    walls = [b.wall if b else float("inf") for b in beat]
+    steps = [b.steps if b else float("inf") for b in beat]
+    return {"median_s": statistics.median(walls), "max_s": max(walls),
+            "median_steps": statistics.median(steps), "max_steps": max(steps),
+            "median_throughput": float(np.nanmedian([r.throughput for r in results])),
+            "median_startup_s": float(np.nanmedian([r.startup for r in results])),
+            "all_beat": all(beat), "budget": timesteps}
+
+
+def print_table(results: list[SeedResult], ref: dict[str, float], timesteps: int) -> None:
+    print(f"fuzzy (paper) on gust: peak deviation {ref['peak']:.3f} m, IAE {ref['iae']:.3f} m.s")
+    print("| seed | steps to beat | s to beat | env-steps/s | start-up, s | load avg (start, end) |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for r in results:
+        b = r.first_beat
+        st = f"{b.steps:,}" if b else f"> {timesteps:,}"
+        wt = f"{b.wall:.1f}" if b else "never"
+        print(f"| {r.seed} | {st} | {wt} | {r.throughput:,.0f} | {r.startup:.1f} | "
+              f"{r.load_start:.1f}, {r.load_end:.1f} |")
+    s = summarize(results, timesteps)
+    print(f"median {s['median_s']:.1f} s ({s['median_steps']:,} steps), max {s['max_s']:.1f} s "
+          f"({s['max_steps']:,} steps); median throughput {s['median_throughput']:,.0f} env-steps/s, "
+          f"start-up {s['median_startup_s']:.1f} s")
+
+
+def _exit_on_sigterm() -> None:
+    """SIGTERM raises SystemExit, so the ``finally`` of :func:`run_seed` kills the trainer."""
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+
+
+def main(argv: list[str] | None = None) -> None:
+    _exit_on_sigterm()
+    argv = sys.argv[1:] if argv is None else argv
+    extra: list[str] = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1:]
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated training seeds")
+    parser.add_argument("--timesteps", type=int, default=400_000, help="budget per seed (env steps)")
+    parser.add_argument("--checkpoint-every", type=int, default=10_000, help="env steps between checkpoints")
+    parser.add_argument("--full", action="store_true", help="train the whole budget, score every checkpoint")
+    parser.add_argument("--cold", action="store_true",
+                        help="each seed on an empty numba cache (NUMBA_CACHE_DIR in a fresh temp dir)")
+    parser.add_argument("--json", default="", help="also write the per-seed results to this JSON file")
+    args = parser.parse_args(argv)
+    seeds = [int(s) for s in args.seeds.split(",")]
+
+    ref = fuzzy_reference()
+    results = []
+    for seed in seeds:
+        env = None
+        cache = None
+        if args.cold:
+            cache = tempfile.mkdtemp(prefix="ttb_numba_")
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        results.append(run_seed(seed, args.timesteps, args.checkpoint_every, extra, ref, args.full, env))
+        if cache:
+            shutil.rmtree(cache, ignore_errors=True)
+    print(f"command: {' '.join(results[0].command)}  (per seed; --cold: {args.cold})")
+    print_table(results, ref, args.timesteps)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"fuzzy": ref, "extra": extra, "cold": args.cold,
+                                               "summary": summarize(results, args.timesteps),
+                                               "seeds": [asdict(r) for r in results]}, indent=1))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,136 @@
+"""Sample-efficiency curve: the gust scorecard of PPO checkpoints vs env steps and vs wall time, over seeds.
+
+    python benchmarks/sample_efficiency.py --seeds 0,1,2,3,4 --timesteps 200000 --checkpoint-every 10000
+    python benchmarks/sample_efficiency.py --seeds 0 --timesteps 2500000 --checkpoint-every 100000 \
+        --name robust -- --scenario all --vehicle realistic --randomize wide --action-history 10 \
+        --action-rate-penalty 1.0 --effort-penalty 0.2 --learning-rate 1e-4     # the robust recipe
+
+Every seed trains with ``quadhover train`` in a subprocess for the whole budget (options after
+``--`` go to it), and every checkpoint is scored on the `gust` scenario, seeds 0-4, with the
+trainer suspended (as in ``benchmarks/bench_time_to_beat.py``, whose machinery this reuses, so the
+wall times exclude scoring). Plotted per checkpoint step: the worst gust peak deviation, the worst
+IAE and the crash count over those 5 episodes -- median over the training seeds with the min-max
+band -- against env steps and against wall time from launch, with the paper-literal fuzzy
+controller's values as a dashed line. A crashed checkpoint's peak deviation is plotted at the top
+of the axis (it is undefined, or inf, when the vehicle is lost before the gust).
+
+Writes ``docs/img/time_to_beat_<name>.png`` and ``docs/img/time_to_beat_<name>.json`` (every
+checkpoint's score, and the per-seed time to beat) and prints the Markdown tables used in
+``docs/time_to_beat.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_time_to_beat import fuzzy_reference, print_table, run_seed, summarize  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def curves(results) -> dict[str, np.ndarray]:
+    """(seed, checkpoint) arrays on the common checkpoint steps: steps, wall, peak, iae, crashes."""
+    common = sorted(set.intersection(*[{c.steps for c in r.checkpoints} for r in results]))
+    out = {k: np.full((len(results), len(common)), np.nan) for k in ("wall", "peak", "iae", "crashes")}
+    for i, r in enumerate(results):
+        by_steps = {c.steps: c for c in r.checkpoints}
+        for j, s in enumerate(common):
+            c = by_steps[s]
+            out["wall"][i, j] = c.wall
+            out["peak"][i, j] = c.score["peak"]
+            out["iae"][i, j] = c.score["iae"]
+            out["crashes"][i, j] = c.score["crashes"]
+    out["steps"] = np.array(common, dtype=float)
+    return out
+
+
+def plot(cur: dict[str, np.ndarray], ref: dict[str, float], title: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [("peak", "gust peak deviation, m (worst of 5)"), ("iae", "IAE, m s (worst of 5)"),
+            ("crashes", "crashes (of 5 gust episodes)")]
+    fig, axes = plt.subplots(len(rows), 2, figsize=(11, 8), sharex="col")
+    wall_median = np.median(cur["wall"], axis=0)
+    for row, (key, label) in enumerate(rows):
+        values = cur[key].copy()
+        if key == "peak":  # crashed before / during the gust: put it at the top of the axis
+            top = max(2 * ref["peak"], float(np.nanmax(np.where(np.isfinite(values), values, np.nan), initial=0)))
+            values = np.where(np.isfinite(values), values, top)
+        if key == "iae":
+            top = max(3 * ref["iae"], 0.0)
+            values = np.minimum(values, top)
+        med, lo, hi = np.median(values, axis=0), values.min(axis=0), values.max(axis=0)
+        for col, (x, xlabel) in enumerate([(cur["steps"], "env steps"), (wall_median, "wall time from launch, s (median)")]):
+            ax = axes[row, col]
+            ax.fill_between(x, lo, hi, alpha=0.25, label=f"min-max over {values.shape[0]} seeds")
+            ax.plot(x, med, marker=".", label="median")
+            if key != "crashes":
+                ax.axhline(ref[key], ls="--", color="k", lw=1, label="fuzzy (paper)")
+            ax.set_ylabel(label)
+            if row == len(rows) - 1:
+                ax.set_xlabel(xlabel)
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def markdown_curve(cur: dict[str, np.ndarray], ref: dict[str, float], every: int = 1) -> str:
+    lines = ["| env steps | wall, s (median) | peak dev., m: median [min, max] | IAE, m s: median [min, max] | "
+             "crashes: median [min, max] |", "|---:|---:|---:|---:|---:|"]
+    for j in range(0, len(cur["steps"]), every):
+        cells = []
+        for key in ("peak", "iae", "crashes"):
+            v = cur[key][:, j]
+            fmt = "{:.0f}" if key == "crashes" else "{:.3f}"
+            cells.append(f"{fmt.format(np.median(v))} [{fmt.format(v.min())}, {fmt.format(v.max())}]")
+        lines.append(f"| {int(cur['steps'][j]):,} | {np.median(cur['wall'][:, j]):.1f} | " + " | ".join(cells) + " |")
+    lines.append(f"| fuzzy (paper) | | {ref['peak']:.3f} | {ref['iae']:.3f} | 0 |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    extra: list[str] = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1:]
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", default="0,1,2,3,4")
+    parser.add_argument("--timesteps", type=int, default=200_000)
+    parser.add_argument("--checkpoint-every", type=int, default=10_000)
+    parser.add_argument("--name", default="defaults", help="suffix of the output files")
+    parser.add_argument("--table-every", type=int, default=1, help="print every k-th checkpoint in the table")
+    args = parser.parse_args(argv)
+    seeds = [int(s) for s in args.seeds.split(",")]
+
+    ref = fuzzy_reference()
+    results = [run_seed(s, args.timesteps, args.checkpoint_every, extra, ref, full=True) for s in seeds]
+    cur = curves(results)
+    png = ROOT / "docs" / "img" / f"time_to_beat_{args.name}.png"
+    title = f"PPO on the gust scorecard, {len(seeds)} seed(s): quadhover train {' '.join(extra) or '(defaults)'}"
+    plot(cur, ref, title, png)
+    (png.with_suffix(".json")).write_text(json.dumps(
+        {"fuzzy": ref, "extra": extra, "summary": summarize(results, args.timesteps),
+         "seeds": [asdict(r) for r in results]}, indent=1))
+    print(f"wrote {png}")
+    print_table(results, ref, args.timesteps)
+    print()
+    print(markdown_curve(cur, ref, args.table_every))
+
+
+if __name__ == "__main__":
+    main()
