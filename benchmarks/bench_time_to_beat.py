@@ -75,6 +75,8 @@ class Checkpoint:
     steps: int
     wall: float
     """s from the launch, without the time the trainer was suspended for scoring."""
+    file_time: float
+    """s from the launch to the file's modification time (suspensions included)."""
     score: dict[str, float]
     beats: bool
 
@@ -159,7 +161,7 @@ def run_seed(seed: int, timesteps: int, checkpoint_every: int, extra: list[str],
                         mtime = path.stat().st_mtime
                         wall = mtime - t0 - sum(b - a for a, b in suspended if b <= mtime)
                         s = gust_score(load_sb3_policy(path))
-                        c = Checkpoint(steps, wall, s, beats(s, ref))
+                        c = Checkpoint(steps, wall, mtime - t0, s, beats(s, ref))
                         result.checkpoints.append(c)
                         log(f"  seed {seed}: {steps:>8,} steps {wall:6.1f} s  crashes {s['crashes']} "
                             f"peak {s['peak']:.3f} IAE {s['iae']:.3f}{'  BEATS' if c.beats else ''}")
