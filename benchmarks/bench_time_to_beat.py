@@ -186,6 +186,16 @@ def run_seed(seed: int, timesteps: int, checkpoint_every: int, extra: list[str],
     return result
 
 
+def run_seeds(fn, seeds: list[int], jobs: int = 1) -> list:
+    """``[fn(seed) for seed in seeds]``, ``jobs`` at a time (threads: each waits on its own trainer)."""
+    if jobs <= 1:
+        return [fn(s) for s in seeds]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(jobs) as pool:
+        return list(pool.map(fn, seeds))
+
+
 def summarize(results: list[SeedResult], timesteps: int) -> dict:
     beat = [r.first_beat for r in results]
     walls = [b.wall if b else float("inf") for b in beat]
@@ -233,20 +243,24 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--cold", action="store_true",
                         help="each seed on an empty numba cache (NUMBA_CACHE_DIR in a fresh temp dir)")
     parser.add_argument("--json", default="", help="also write the per-seed results to this JSON file")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="seeds trained at once (default 1: on an idle machine, the measurement; more only "
+                             "for samples-to-beat, since parallel seeds slow each other's wall clock)")
     args = parser.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",")]
 
     ref = fuzzy_reference()
-    results = []
-    for seed in seeds:
-        env = None
-        cache = None
-        if args.cold:
-            cache = tempfile.mkdtemp(prefix="ttb_numba_")
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        results.append(run_seed(seed, args.timesteps, args.checkpoint_every, extra, ref, args.full, env))
-        if cache:
+    def one(seed: int) -> SeedResult:
+        if not args.cold:
+            return run_seed(seed, args.timesteps, args.checkpoint_every, extra, ref, args.full)
+        cache = tempfile.mkdtemp(prefix="ttb_numba_")
+        try:
+            return run_seed(seed, args.timesteps, args.checkpoint_every, extra, ref, args.full,
+                            dict(os.environ, NUMBA_CACHE_DIR=cache))
+        finally:
             shutil.rmtree(cache, ignore_errors=True)
+
+    results = run_seeds(one, seeds, args.jobs)
     print(f"command: {' '.join(results[0].command)}  (per seed; --cold: {args.cold})")
     print_table(results, ref, args.timesteps)
     if args.json:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_time_to_beat import fuzzy_reference, print_table, run_seed, summarize  # noqa: E402
+from bench_time_to_beat import fuzzy_reference, print_table, run_seed, run_seeds, summarize  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -113,12 +113,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--timesteps", type=int, default=200_000)
     parser.add_argument("--checkpoint-every", type=int, default=10_000)
     parser.add_argument("--name", default="defaults", help="suffix of the output files")
+    parser.add_argument("--jobs", type=int, default=1, help="seeds trained at once (see bench_time_to_beat.py)")
     parser.add_argument("--table-every", type=int, default=1, help="print every k-th checkpoint in the table")
     args = parser.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",")]
 
     ref = fuzzy_reference()
-    results = [run_seed(s, args.timesteps, args.checkpoint_every, extra, ref, full=True) for s in seeds]
+    results = run_seeds(lambda s: run_seed(s, args.timesteps, args.checkpoint_every, extra, ref, full=True),
+                        seeds, args.jobs)
     cur = curves(results)
     png = ROOT / "docs" / "img" / f"time_to_beat_{args.name}.png"
     title = f"PPO on the gust scorecard, {len(seeds)} seed(s): quadhover train {' '.join(extra) or '(defaults)'}"

@@ -19,7 +19,10 @@
 #   gamma 0.99       with 10 x 640, faster than 0.995 (no crashes from 100 k vs 150 k steps).
 #   normalize        observations and rewards: without reward normalisation the value targets are
 #                    O(100) and learning is 2-3x slower (crashes still 90 % at 400 k steps).
-#   log_std_init -1  std 0.37 in action units; SB3's default std 1 flips the vehicle within ~0.3 s.
+#   log_std_init -2  std 0.14 in action units (was -1, std 0.37); SB3's default std 1 flips the vehicle
+#                    within ~0.3 s. Time to beat the fuzzy controller on the gust (docs/time_to_beat.md,
+#                    python benchmarks/bench_time_to_beat.py; seed 0, samples exact): -1: 340 k steps;
+#                    -2: 230 k; -2.5: not by 220 k; -2 with 5 s training episodes: not by 200 k.
 #   learning_rate    1e-3 was no faster than 3e-4.
 #   many envs        512 envs x 128 steps, 2 epochs x 2048, lr 6e-4: 8.7x more env-steps/s, but it
 #                    needed 2-8 M steps (27-95 s) to beat the fuzzy controller on the gust, vs
@@ -38,4 +41,4 @@ QuadHover-v0:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
