@@ -218,8 +218,8 @@ def print_table(results: list[SeedResult], ref: dict[str, float], timesteps: int
         print(f"| {r.seed} | {st} | {wt} | {r.throughput:,.0f} | {r.startup:.1f} | "
               f"{r.load_start:.1f}, {r.load_end:.1f} |")
     s = summarize(results, timesteps)
-    print(f"median {s['median_s']:.1f} s ({s['median_steps']:,} steps), max {s['max_s']:.1f} s "
-          f"({s['max_steps']:,} steps); median throughput {s['median_throughput']:,.0f} env-steps/s, "
+    print(f"median {s['median_s']:.1f} s ({s['median_steps']:,.0f} steps), max {s['max_s']:.1f} s "
+          f"({s['max_steps']:,.0f} steps); median throughput {s['median_throughput']:,.0f} env-steps/s, "
           f"start-up {s['median_startup_s']:.1f} s")
 
 

@@ -11,8 +11,9 @@ trainer suspended (as in ``benchmarks/bench_time_to_beat.py``, whose machinery t
 wall times exclude scoring). Plotted per checkpoint step: the worst gust peak deviation, the worst
 IAE and the crash count over those 5 episodes -- median over the training seeds with the min-max
 band -- against env steps and against wall time from launch, with the paper-literal fuzzy
-controller's values as a dashed line. A crashed checkpoint's peak deviation is plotted at the top
-of the axis (it is undefined, or inf, when the vehicle is lost before the gust).
+controller's values as a dashed line. A checkpoint that crashed in any of the 5 episodes failed the
+scorecard: its peak deviation and IAE are plotted at the top of the axis (2.5x and 3x the fuzzy
+controller's), since a crash cuts the integral short.
 
 Writes ``docs/img/time_to_beat_<name>.png`` and ``docs/img/time_to_beat_<name>.json`` (every
 checkpoint's score, and the per-seed time to beat) and prints the Markdown tables used in
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -30,9 +32,29 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_time_to_beat import fuzzy_reference, print_table, run_seed, run_seeds, summarize  # noqa: E402
+from bench_time_to_beat import (Checkpoint, SeedResult, beats, fuzzy_reference, print_table,  # noqa: E402
+                                run_seed, run_seeds, summarize)
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+_LINE = re.compile(r"^\s*seed (\d+):\s+([\d,]+) steps\s+([\d.]+) s\s+crashes (\d+) peak (\S+) IAE (\S+)")
+
+
+def results_from_log(text: str, ref: dict[str, float]) -> list[SeedResult]:
+    """Rebuild the per-seed results from the checkpoint lines a run printed (``--from-log``)."""
+    by_seed: dict[int, SeedResult] = {}
+    for line in text.splitlines():
+        m = _LINE.match(line)
+        if m:
+            seed = int(m[1])
+            score = {"peak": float(m[5]), "iae": float(m[6]), "crashes": int(m[4])}
+            res = by_seed.setdefault(seed, SeedResult(seed, []))
+            res.checkpoints.append(Checkpoint(int(m[2].replace(",", "")), float(m[3]), float("nan"), score,
+                                              beats(score, ref)))
+    for res in by_seed.values():
+        res.checkpoints.sort(key=lambda c: c.steps)
+    return [by_seed[s] for s in sorted(by_seed)]
 
 
 def curves(results) -> dict[str, np.ndarray]:
@@ -56,6 +78,7 @@ def plot(cur: dict[str, np.ndarray], ref: dict[str, float], title: str, path: Pa
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     rows = [("peak", "gust peak deviation, m (worst of 5)"), ("iae", "IAE, m s (worst of 5)"),
             ("crashes", "crashes (of 5 gust episodes)")]
@@ -63,12 +86,9 @@ def plot(cur: dict[str, np.ndarray], ref: dict[str, float], title: str, path: Pa
     wall_median = np.median(cur["wall"], axis=0)
     for row, (key, label) in enumerate(rows):
         values = cur[key].copy()
-        if key == "peak":  # crashed before / during the gust: put it at the top of the axis
-            top = max(2 * ref["peak"], float(np.nanmax(np.where(np.isfinite(values), values, np.nan), initial=0)))
-            values = np.where(np.isfinite(values), values, top)
-        if key == "iae":
-            top = max(3 * ref["iae"], 0.0)
-            values = np.minimum(values, top)
+        if key in ("peak", "iae"):  # a crashed checkpoint failed the scorecard: plot it at the top of the axis
+            top = {"peak": 2.5 * ref["peak"], "iae": 3.0 * ref["iae"]}[key]
+            values = np.where((cur["crashes"] > 0) | ~np.isfinite(values), top, np.minimum(values, top))
         med, lo, hi = np.median(values, axis=0), values.min(axis=0), values.max(axis=0)
         for col, (x, xlabel) in enumerate([(cur["steps"], "env steps"), (wall_median, "wall time from launch, s (median)")]):
             ax = axes[row, col]
@@ -81,6 +101,7 @@ def plot(cur: dict[str, np.ndarray], ref: dict[str, float], title: str, path: Pa
                 ax.set_xlabel(xlabel)
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e3:.0f} k"))
     fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -114,16 +135,21 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--checkpoint-every", type=int, default=10_000)
     parser.add_argument("--name", default="defaults", help="suffix of the output files")
     parser.add_argument("--jobs", type=int, default=1, help="seeds trained at once (see bench_time_to_beat.py)")
+    parser.add_argument("--from-log", default="",
+                        help="no training: rebuild the curve from the checkpoint lines of an earlier run's output")
     parser.add_argument("--table-every", type=int, default=1, help="print every k-th checkpoint in the table")
     args = parser.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",")]
 
     ref = fuzzy_reference()
-    results = run_seeds(lambda s: run_seed(s, args.timesteps, args.checkpoint_every, extra, ref, full=True),
-                        seeds, args.jobs)
+    if args.from_log:
+        results = results_from_log(Path(args.from_log).read_text(), ref)
+    else:
+        results = run_seeds(lambda s: run_seed(s, args.timesteps, args.checkpoint_every, extra, ref, full=True),
+                            seeds, args.jobs)
     cur = curves(results)
     png = ROOT / "docs" / "img" / f"time_to_beat_{args.name}.png"
-    title = f"PPO on the gust scorecard, {len(seeds)} seed(s): quadhover train {' '.join(extra) or '(defaults)'}"
+    title = f"PPO on the gust scorecard, {len(results)} seed(s): quadhover train {' '.join(extra) or '(defaults)'}"
     plot(cur, ref, title, png)
     (png.with_suffix(".json")).write_text(json.dumps(
         {"fuzzy": ref, "extra": extra, "summary": summarize(results, args.timesteps),
