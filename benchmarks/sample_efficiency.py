@@ -116,10 +116,14 @@ def markdown_curve(cur: dict[str, np.ndarray], ref: dict[str, float], every: int
         cells = []
         for key in ("peak", "iae", "crashes"):
             v = cur[key][:, j]
+            if key == "iae":  # a crash cuts the integral short: count it as failed, like the peak
+                v = np.where(cur["crashes"][:, j] > 0, np.inf, v)
             fmt = "{:.0f}" if key == "crashes" else "{:.3f}"
             cells.append(f"{fmt.format(np.median(v))} [{fmt.format(v.min())}, {fmt.format(v.max())}]")
         lines.append(f"| {int(cur['steps'][j]):,} | {np.median(cur['wall'][:, j]):.1f} | " + " | ".join(cells) + " |")
     lines.append(f"| fuzzy (paper) | | {ref['peak']:.3f} | {ref['iae']:.3f} | 0 |")
+    lines.append("")
+    lines.append("inf: the checkpoint crashed in at least one of the 5 episodes (peak: or before the gust).")
     return "\n".join(lines)
 
 
