@@ -191,11 +191,11 @@ class TrainConfig:
     """Hidden layer sizes of the policy and of the (separate) value network."""
     activation: str = field(default="tanh", metadata={"choices": ("tanh", "relu")})
     """Hidden-layer activation."""
-    log_std_init: float = -2.0
-    """Initial log standard deviation of the Gaussian policy (std 0.14 in action units, where hover
+    log_std_init: float = -1.0
+    """Initial log standard deviation of the Gaussian policy (std 0.37 in action units, where hover
     is -0.05 and [-1, 1] spans 0..1906 rad/s); SB3's default 0 (std 1) flips the vehicle at once.
-    Beat the fuzzy controller on the gust in 230 k steps (seed 0) vs 340 k at -1 (std 0.37);
-    -2.5 had not by 220 k (docs/time_to_beat.md)."""
+    -2 (std 0.14) beat the fuzzy controller on the gust sooner on seed 0 (230 k vs 340 k steps) but
+    not on seeds 1-4 (none by 300 k; -1: seed 3 at 200 k), so -1 stays (docs/time_to_beat.md)."""
     norm_reward: bool = True
     """Also normalise rewards by VecNormalize (observations are always normalised). Returns are
     O(100) per episode-second; unscaled value targets made learning 2-3x slower (90 % crashes at

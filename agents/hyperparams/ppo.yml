@@ -19,10 +19,12 @@
 #   gamma 0.99       with 10 x 640, faster than 0.995 (no crashes from 100 k vs 150 k steps).
 #   normalize        observations and rewards: without reward normalisation the value targets are
 #                    O(100) and learning is 2-3x slower (crashes still 90 % at 400 k steps).
-#   log_std_init -2  std 0.14 in action units (was -1, std 0.37); SB3's default std 1 flips the vehicle
-#                    within ~0.3 s. Time to beat the fuzzy controller on the gust (docs/time_to_beat.md,
-#                    python benchmarks/bench_time_to_beat.py; seed 0, samples exact): -1: 340 k steps;
-#                    -2: 230 k; -2.5: not by 220 k; -2 with 5 s training episodes: not by 200 k.
+#   log_std_init -1  std 0.37 in action units; SB3's default std 1 flips the vehicle within ~0.3 s.
+#                    Steps to beat the fuzzy controller on the gust (docs/time_to_beat.md, python
+#                    benchmarks/bench_time_to_beat.py, 300 k budget): -1: seed 0 340 k, seed 3 200 k,
+#                    seeds 1, 2, 4 > 300 k; -2 (std 0.14): seed 0 230 k, seeds 1-4 > 300 k; -1.5 and
+#                    -2.5 were behind on seed 0. --train-episode-s 5 (shorter training episodes): no
+#                    crashes from 130 k steps on seed 0 (vs 260 k) but the IAE stayed 2x the fuzzy one.
 #   learning_rate    1e-3 was no faster than 3e-4.
 #   many envs        512 envs x 128 steps, 2 epochs x 2048, lr 6e-4: 8.7x more env-steps/s, but it
 #                    needed 2-8 M steps (27-95 s) to beat the fuzzy controller on the gust, vs
@@ -41,4 +43,4 @@ QuadHover-v0:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-2.0, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
