@@ -153,6 +153,11 @@ class TrainConfig:
     evaluation scorecard does not use the reward."""
     effort_penalty: float = W_EFFORT
     """Reward weight on sum_i (a_i - a_hover)^2, the rotor effort (the env's default 0.05). Training only."""
+    train_episode_s: float = 0.0
+    """Time limit of a *training* episode, s (0: each scenario's own duration, 10-30 s). Shorter
+    episodes mean more resets, so more take-offs and airborne starts per sample; a cut episode is
+    a time-out (truncated, its value bootstrapped), not a failure. Evaluation and the scorecard
+    always fly the full scenario. Training only."""
     out: str = ""
     """Output directory, created if missing; one that holds another run is refused (see --overwrite).
     Default runs/<algo>_<scenario>_s<seed>, or a fresh runs/<...>-2, -3, ... if that one is taken (printed)."""
@@ -192,7 +197,9 @@ class TrainConfig:
     """Hidden-layer activation."""
     log_std_init: float = -1.0
     """Initial log standard deviation of the Gaussian policy (std 0.37 in action units, where hover
-    is -0.05 and [-1, 1] spans 0..1906 rad/s); SB3's default 0 (std 1) flips the vehicle at once."""
+    is -0.05 and [-1, 1] spans 0..1906 rad/s); SB3's default 0 (std 1) flips the vehicle at once.
+    -2 (std 0.14) beat the fuzzy controller on the gust sooner on seed 0 (230 k vs 340 k steps) but
+    not on seeds 1-4 (none by 300 k; -1: seed 3 at 200 k), so -1 stays (docs/time_to_beat.md)."""
     norm_reward: bool = True
     """Also normalise rewards by VecNormalize (observations are always normalised). Returns are
     O(100) per episode-second; unscaled value targets made learning 2-3x slower (90 % crashes at

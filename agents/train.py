@@ -203,6 +203,13 @@ def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return dict(net_arch=dict(pi=net, qf=net), activation_fn=act, log_std_init=cfg.log_std_init)
 
 
+def train_episode_steps(seconds: float) -> int:
+    """``--train-episode-s`` in control steps (10 ms each), at least 1."""
+    from quadhover_env.scenarios import DT
+
+    return max(int(round(seconds / DT)), 1)
+
+
 def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | None):
     """(training env, eval env, eval adapter): both VecNormalize(VecMonitor(adapter))."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -211,7 +218,8 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
     opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
-    train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **opts), str(monitor_file),
+    train_opts = dict(opts, max_episode_steps=train_episode_steps(cfg.train_episode_s)) if cfg.train_episode_s else opts
+    train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **train_opts), str(monitor_file),
                                info_keywords=("termination",))
     if vn_path is None:
         train_env = VecNormalize(train_monitor, norm_obs=True, norm_reward=cfg.norm_reward, gamma=cfg.gamma)
@@ -318,8 +326,10 @@ def _train(cfg: TrainConfig, out: Path, resume: tuple[Path, Path] | None) -> int
     from .atomic import atomic_write_json
     from .callbacks import AtomicCheckpointCallback, HoverEvalCallback, StopOnSignal
     from .checkpoints import save_checkpoint, save_model, save_vecnormalize
+    from .fast_start import skip_dynamo_disable_wrappers, without_torch_compiler
 
     torch.set_num_threads(cfg.torch_threads)
+    skip_dynamo_disable_wrappers()  # agents/fast_start.py: ~1 s less start-up
     algo_cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
     out.mkdir(parents=True, exist_ok=True)
 
@@ -339,6 +349,7 @@ def _train(cfg: TrainConfig, out: Path, resume: tuple[Path, Path] | None) -> int
         train_env, eval_env, eval_adapter = make_envs(cfg, out, data_steps, vn_path)
         model = algo_cls.load(model_path, env=train_env, device=cfg.device, **algo_kwargs(cfg))
         model.set_random_seed(cfg.seed + model.num_timesteps)  # a new, reproducible stream for the new envs
+    without_torch_compiler(model)
     start_steps = model.num_timesteps
     eval_cb = HoverEvalCallback(eval_env, eval_adapter, cfg.eval_seed, cfg.eval_freq, cfg.n_envs, str(out),
                                 verbose=cfg.verbose, start_timesteps=start_steps) if cfg.eval_freq > 0 else None

@@ -173,6 +173,7 @@ TRAIN_RULES: dict[str, Rule] = {
     "action_history": integer(0, 100),
     "action_rate_penalty": number(0),
     "effort_penalty": number(0),
+    "train_episode_s": number(0),
     "out": OUT,
     "resume": text,
     "overwrite": flag,
