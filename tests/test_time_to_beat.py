@@ -97,7 +97,9 @@ def test_benchmark_clock_excludes_scoring_and_stops_at_the_first_beat(tmp_path, 
     excluded = [c.file_time - c.wall for c in res.checkpoints]
     assert 0 < walls[0] < walls[1] < walls[2]
     # the trainer was stopped while each checkpoint was scored: that time is off the clock of the later ones
-    assert excluded[0] == 0 and excluded[0] < excluded[1] < excluded[2]
+    # (a checkpoint written before an earlier one's scoring began has nothing excluded for it: a fast trainer
+    # can write several before the first suspension, so the order is only non-decreasing)
+    assert excluded[0] == 0 and excluded[0] <= excluded[1] <= excluded[2]
 
     monkeypatch.setattr(b, "beats", lambda s, ref: True)  # every checkpoint "beats": stop at the first
     res = b.run_seed(0, 1_000_000, 128, extra, ref, log=lambda *_: None)
