@@ -2,7 +2,7 @@
 
 SB3 algorithms want a ``stable_baselines3.common.vec_env.VecEnv``. Wrapping N single envs in
 ``DummyVecEnv`` steps them one by one in Python; this adapter steps all N in one call of
-:class:`~quadhover_env.vector_env.QuadHoverVectorEnv` (one compiled kernel call) per scenario, and
+:class:`~quadhover_env.vector_env.QuadHoverVectorEnv` (one compiled kernel call), and
 gives exactly what ``DummyVecEnv([lambda: gym.make("QuadHover-v0", scenario=s)] * ...)`` gives on the
 same seeds and actions (``tests/test_vec_adapter.py`` checks it):
 
@@ -14,9 +14,9 @@ same seeds and actions (``tests/test_vec_adapter.py`` checks it):
   pending seed continue their random stream (as ``gym.Env.reset(seed=None)`` does);
 * ``rewards`` float32, ``obs`` float32 ``(N, 12)``, ``dones`` bool.
 
-Several scenarios: ``QuadHoverSB3VecEnv(["hover", "gust"], n_envs=8)`` holds one vector env per
-scenario (envs 0-3 fly hover, 4-7 gust; N split as evenly as possible, the first scenarios get the
-remainder), each stepped once per ``step``.
+Several scenarios: ``QuadHoverSB3VecEnv(["hover", "gust"], n_envs=8)`` holds one vector env whose
+copies fly a mix (envs 0-3 fly hover, 4-7 gust; N split as evenly as possible, the first scenarios
+get the remainder), stepped once per ``step``.
 
 ``infos[i]`` holds the single env's keys (``time``, ``wind``, ``wind_model``, ``rotor_speeds``,
 ``altitude``, ``termination``) as Python scalars / per-env arrays like the single env's, built by
@@ -24,7 +24,7 @@ remainder), each stepped once per ``step``.
 dicts filled on first read (:class:`~quadhover_env.info.LazyRow`): most are never read.
 
 The adapter uses only the vector env's public interface (``reset(seed=...)``, ``step``, its spaces
-and attributes): each vector env runs in ``SAME_STEP`` autoreset mode, which gives the finished
+and attributes): the vector env runs in ``SAME_STEP`` autoreset mode, which gives the finished
 episode's last observation and info (``final_obs``, ``final_info``) and the new episode's start in
 one step, as DummyVecEnv does.
 """
@@ -52,18 +52,23 @@ __all__ = ["ALL_SCENARIOS", "QuadHoverSB3VecEnv", "parse_scenarios", "split_even
 
 
 class QuadHoverSB3VecEnv(VecEnv):
-    """N QuadHover envs as one SB3 ``VecEnv``, stepped by one ``QuadHoverVectorEnv`` call per scenario.
+    """N QuadHover envs as one SB3 ``VecEnv``, stepped by one ``QuadHoverVectorEnv`` call (one kernel call).
 
     Args:
         scenarios: a scenario name, a comma-separated list, ``"all"``, a :class:`Scenario`, or a
             sequence of names / scenarios (see :func:`parse_scenarios`).
         n_envs: total number of envs, split evenly over the scenarios (at least one each).
-        **vector_kwargs: passed to every ``QuadHoverVectorEnv`` (``vehicle``, ``randomize``,
+        **vector_kwargs: passed to the ``QuadHoverVectorEnv`` (``vehicle``, ``randomize``,
             ``action_history``, ``params``, ``substeps``, ``max_episode_steps``).
 
-    ``get_attr`` / ``set_attr`` / ``env_method`` act on the vector env that holds env i, so their
-    values are shared by all envs of one scenario: ``set_attr`` on only some of them raises.
+    ``get_attr`` / ``env_method`` act on the one vector env that holds all envs, so their values are
+    shared by all envs, except the per-env ``np_random``, ``scenario`` and ``max_episode_steps``;
+    ``set_attr`` on only some envs is allowed for ``max_episode_steps`` (a per-env time limit) and
+    raises for any other attribute.
     """
+
+    PER_ENV = ("np_random", "scenario", "max_episode_steps")
+    """Attributes with one value per env (the others belong to the one vector env)."""
 
     def __init__(self, scenarios: str | Scenario | Sequence[str | Scenario] = "hover", n_envs: int = 1,
                  **vector_kwargs: Any):
@@ -73,27 +78,24 @@ class QuadHoverSB3VecEnv(VecEnv):
             raise ValueError(f"n_envs={n_envs} is fewer than the {len(self.scenarios)} scenarios "
                              f"({', '.join(s.name for s in self.scenarios)}); use at least one env per scenario")
         sizes = split_evenly(n_envs, len(self.scenarios))
-        self.vector_envs = [
-            QuadHoverVectorEnv(size, scenario=s, autoreset_mode=AutoresetMode.SAME_STEP, **vector_kwargs)
-            for s, size in zip(self.scenarios, sizes)
-        ]
         bounds = np.cumsum([0, *sizes])
         self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
         """``slices[k]``: the env indices flying ``scenarios[k]``."""
-        self._owner = np.repeat(np.arange(len(sizes)), sizes)  # env index -> vector env index
-        self.scenario_names = [self.scenarios[k].name for k in self._owner]
+        owner = np.repeat(np.arange(len(sizes)), sizes)  # env index -> scenario index
+        self.scenario_names = [self.scenarios[k].name for k in owner]
         """Scenario name of each env."""
-        first = self.vector_envs[0]
-        super().__init__(n_envs, first.single_observation_space, first.single_action_space)
-        self._actions = np.zeros((n_envs, *first.single_action_space.shape), dtype=np.float32)
+        self.vector_env = QuadHoverVectorEnv(n_envs, scenario=[self.scenarios[k] for k in owner],
+                                             autoreset_mode=AutoresetMode.SAME_STEP, **vector_kwargs)
+        """The one vector env holding all envs (env i is its copy i)."""
+        venv = self.vector_env
+        super().__init__(n_envs, venv.single_observation_space, venv.single_action_space)
+        self._actions = np.zeros((n_envs, *venv.single_action_space.shape), dtype=np.float32)
 
     # ---- the VecEnv protocol ------------------------------------------------------------------
     def reset(self) -> VecEnvObs:
-        obs = np.empty((self.num_envs, *self.observation_space.shape), dtype=np.float32)
-        for venv, sl in zip(self.vector_envs, self.slices):
-            # a None seed continues that copy's stream, as gym.Env.reset(seed=None) (so DummyVecEnv) does
-            obs[sl], info = venv.reset(seed=list(self._seeds[sl]))
-            self.reset_infos[sl] = [info_row(info, j) for j in range(sl.stop - sl.start)]
+        # a None seed continues that copy's stream, as gym.Env.reset(seed=None) (so DummyVecEnv) does
+        obs, info = self.vector_env.reset(seed=list(self._seeds))
+        self.reset_infos = [info_row(info, j) for j in range(self.num_envs)]
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -102,24 +104,12 @@ class QuadHoverSB3VecEnv(VecEnv):
         self._actions = np.asarray(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
-        if len(self.vector_envs) == 1:  # one scenario: the vector env's arrays as they come
-            obs, rewards, terminated, truncated, info = self.vector_envs[0].step(self._actions)
-            dones = terminated | truncated
-            return obs, rewards.astype(np.float32), dones, self._infos(info, dones, terminated, 0)
-        n = self.num_envs
-        obs = np.empty((n, *self.observation_space.shape), dtype=np.float32)
-        rewards = np.empty(n, dtype=np.float32)
-        dones = np.empty(n, dtype=bool)
-        infos: list[dict[str, Any]] = []
-        for venv, sl in zip(self.vector_envs, self.slices):
-            o, r, terminated, truncated, info = venv.step(self._actions[sl])
-            obs[sl], rewards[sl] = o, r
-            done = dones[sl] = terminated | truncated
-            infos += self._infos(info, done, terminated, sl.start)
-        return obs, rewards, dones, infos
+        obs, rewards, terminated, truncated, info = self.vector_env.step(self._actions)
+        dones = terminated | truncated
+        return obs, rewards.astype(np.float32), dones, self._infos(info, dones, terminated)
 
-    def _infos(self, info: dict[str, Any], done: np.ndarray, terminated: np.ndarray, start: int) -> list[dict]:
-        """The per-env infos of one vector env's SAME_STEP step (its envs start at index ``start``).
+    def _infos(self, info: dict[str, Any], done: np.ndarray, terminated: np.ndarray) -> list[dict]:
+        """The per-env infos of the vector env's SAME_STEP step.
 
         An env that just ended gets its finished episode's last info (``final_info``), as the single
         env reports it on its last step, with DummyVecEnv's ``terminal_observation`` and
@@ -129,15 +119,14 @@ class QuadHoverSB3VecEnv(VecEnv):
         if not done.any():
             return infos
         for j in np.flatnonzero(done):
-            self.reset_infos[start + j] = LazyRow((info, None), j)  # read by few: filled only if read
+            self.reset_infos[j] = LazyRow((info, None), j)  # read by few: filled only if read
             infos[j] = info_row(info["final_info"], j)
             infos[j]["terminal_observation"] = info["final_obs"][j]
             infos[j]["TimeLimit.truncated"] = not terminated[j]
         return infos
 
     def close(self) -> None:
-        for venv in self.vector_envs:
-            venv.close()
+        self.vector_env.close()
 
     # ---- seeds ---------------------------------------------------------------------------------
     def set_reset_seeds(self, seeds: Sequence[int | None]) -> None:
@@ -152,44 +141,42 @@ class QuadHoverSB3VecEnv(VecEnv):
         self.set_reset_seeds([seed + j for sl in self.slices for j in range(sl.stop - sl.start)])
 
     # ---- attributes and methods --------------------------------------------------------------
-    def _groups(self, indices: VecEnvIndices) -> list[tuple[QuadHoverVectorEnv, list[int]]]:
-        """(vector env, target env indices inside it) for the targeted envs, in index order."""
-        groups: dict[int, list[int]] = {}
-        for i in self._get_indices(indices):
-            groups.setdefault(int(self._owner[i]), []).append(int(i))
-        return [(self.vector_envs[k], idx) for k, idx in groups.items()]
-
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """Attribute ``attr_name`` of the vector env holding each targeted env (``render_mode`` is None)."""
+        """Attribute ``attr_name`` of each targeted env: its own for :attr:`PER_ENV`, else the vector env's
+        (``render_mode`` is None)."""
+        idx = self._get_indices(indices)
+        venv = self.vector_env
         if attr_name == "render_mode":
-            return [None for _ in self._get_indices(indices)]
-        out = []
-        for venv, idx in self._groups(indices):
-            if attr_name == "np_random":
-                rngs = venv.np_random_list
-                out += [rngs[i - self.slices[self._owner[i]].start] for i in idx]
-            else:
-                value = getattr(venv, attr_name)  # AttributeError, as DummyVecEnv raises
-                out += [value] * len(idx)
-        return out
+            return [None for _ in idx]
+        if attr_name == "np_random":
+            return [venv.np_random_list[i] for i in idx]
+        if attr_name == "scenario":
+            return [venv.scenarios[i] for i in idx]
+        if attr_name == "max_episode_steps":
+            limits = np.broadcast_to(venv.max_episode_steps, (self.num_envs,))
+            return [int(limits[i]) for i in idx]
+        value = getattr(venv, attr_name)  # AttributeError, as DummyVecEnv raises
+        return [value for _ in idx]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Set ``attr_name`` on the vector envs holding the targeted envs (all envs of a scenario at once)."""
-        for venv, idx in self._groups(indices):
-            k = self.vector_envs.index(venv)
-            if len(idx) != venv.num_envs:
-                raise ValueError(f"set_attr({attr_name!r}) must target all {venv.num_envs} envs of scenario "
-                                 f"{venv.scenario.name!r} (indices {self.slices[k].start}..{self.slices[k].stop - 1}); "
-                                 "they share one batched simulator")
+        """Set ``attr_name`` on the vector env: for all envs, or (``max_episode_steps`` only) for some."""
+        idx = sorted(set(int(i) for i in self._get_indices(indices)))
+        venv = self.vector_env
+        if len(idx) == self.num_envs:
             setattr(venv, attr_name, value)
+        elif attr_name == "max_episode_steps":
+            limits = np.broadcast_to(venv.max_episode_steps, (self.num_envs,)).astype(np.int64)
+            limits[idx] = value
+            venv.max_episode_steps = limits
+        else:
+            raise ValueError(f"set_attr({attr_name!r}) must target all {self.num_envs} envs (indices None); "
+                             "they share one batched simulator (only max_episode_steps may differ per env)")
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
-        """Call ``method_name`` once on each vector env holding targeted envs; its result is repeated per env."""
-        out = []
-        for venv, idx in self._groups(indices):
-            result = getattr(venv, method_name)(*method_args, **method_kwargs)
-            out += [result] * len(idx)
-        return out
+        """Call ``method_name`` once on the vector env; its result is repeated per targeted env."""
+        idx = self._get_indices(indices)
+        result = getattr(self.vector_env, method_name)(*method_args, **method_kwargs)
+        return [result for _ in idx]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         """Always False: the copies are not ``gym.Wrapper`` instances (use ``VecMonitor``, not ``Monitor``)."""

@@ -9,7 +9,7 @@ added or changed here changes in all of them (docs/info.md lists them):
 |----------------|--------------|---------------|-------|--------------------------------------------------|
 | ``time``         | float        | (N,) float64  | s     | time since the episode start                     |
 | ``wind``         | (3,) float64 | (N, 3) float64| m/s   | wind velocity, NED world frame, of the last step  |
-| ``wind_model``   | str          | (N,) str      |       | name of the scenario's wind model                 |
+| ``wind_model``   | str          | (N,) str      |       | name of the copy's scenario's wind model          |
 | ``rotor_speeds`` | (4,) float64 | (N, 4) float64| rad/s | actual (lagged) rotor speeds                     |
 | ``altitude``     | float        | (N,) float64  | m     | true altitude (-z)                                |
 | ``termination``  | str          | (N,) str      |       | why the episode ended (:data:`TERMINATION_REASONS`), "" if it goes on |
@@ -46,7 +46,7 @@ def single_info(sim: HoverSimulator, i: int, termination: str = "", vehicle: boo
     info = {
         "time": float(sim.steps[i]) * sim.dt,
         "wind": sim.wind[i].copy(),
-        "wind_model": sim.scenario.wind.name,
+        "wind_model": sim.scenarios[i].wind.name,
         "rotor_speeds": sim.rotor_speeds[i].copy(),
         "altitude": -float(sim.state[i, S.Z]),
         "termination": termination,
@@ -64,7 +64,7 @@ class VectorInfo:
         self.sim = sim
         self.all = np.ones(n, dtype=bool)
         self.all.flags.writeable = False  # the "_key" mask of every key present for all copies
-        self.wind_model = np.full(n, sim.scenario.wind.name)
+        self.wind_model = sim.wind_models.copy()  # each copy's scenario's
         self.wind_model.flags.writeable = False
         self.no_reason = np.full(n, "", dtype=_REASONS.dtype)
         self.no_reason.flags.writeable = False  # "termination" while nothing ended (the usual step)

@@ -4,6 +4,10 @@ It holds the arrays of N vehicles -- state, target, step counter, wind process, 
 parameter row, motor speeds, delay line, sensor model and action history -- and advances all of
 them with one call of the compiled kernel. It knows nothing of Gymnasium.
 
+The copies may fly different scenarios (one per copy): each copy has its scenario's target, start
+distribution, start in the air or on the ground, and wind, drawn by one wind process per distinct
+scenario over its copies; the kernel is per-vehicle, so a mix still steps in one compiled call.
+
 Randomness at a reset: vehicle ``index[j]`` draws only from ``rngs[j]``, in this order: the initial
 state (the scenario), the wind realisation, the vehicle (if ``randomize``), then the sensor's noise
 key and biases (if its sensor model is on). The ideal vehicle without randomisation draws exactly
@@ -20,11 +24,12 @@ from . import kernel
 from .params import N_PARAMS, P, QuadParams
 from .randomization import Randomization, get_randomization
 from .reward import RewardWeights, reward_weights as resolve_reward_weights
-from .scenarios import DT, Scenario
+from .scenarios import DT, Scenario, get_scenario
 from .spaces import N_ACTION, N_OBS, omega_to_action
 from .state import N_STATE
 from .validation import check_int
 from .vehicle import DESCRIPTION_KEYS, N_SENSOR, Vehicle, pack_descriptions
+from .wind import NoWind
 
 SUBSTEPS = 1
 """RK4 sub-steps per 10 ms control step. One suffices: against solve_ivp (DOP853, rtol 1e-10) the
@@ -47,23 +52,59 @@ def check_action_history(k) -> int:
                      "observation")
 
 
-class HoverSimulator:
-    """N quadrotors flying one scenario."""
+def per_copy_scenarios(scenario, num_envs: int) -> tuple[Scenario, ...]:
+    """One scenario per copy from ``scenario``: a name or :class:`Scenario` (every copy), or a list of
+    ``num_envs`` names / scenarios (copy i flies ``scenario[i]``); ValueError naming ``scenario`` otherwise."""
+    if isinstance(scenario, (str, Scenario)):
+        return (get_scenario(scenario),) * num_envs
+    if not isinstance(scenario, (list, tuple)):
+        raise ValueError(f"scenario must be a name, a Scenario or a list of {num_envs} of them (one per copy), "
+                         f"got {scenario!r}")
+    if len(scenario) != num_envs:
+        raise ValueError(f"scenario: a list needs one scenario per copy ({num_envs}), got {len(scenario)}"
+                         + ("" if scenario else " (an empty list)"))
+    out = []
+    for i, s in enumerate(scenario):
+        if not isinstance(s, (str, Scenario)):
+            raise ValueError(f"scenario[{i}] must be a name or a Scenario, got {s!r}")
+        try:
+            out.append(get_scenario(s))
+        except ValueError as err:
+            raise ValueError(f"scenario[{i}]: {err}") from None
+    return tuple(out)
 
-    def __init__(self, num_envs: int, scenario: Scenario, vehicle=None,
+
+def _rows(index: np.ndarray):
+    """``index`` (sorted ints) as a slice if it is a contiguous run (a view: cheaper to read and write)."""
+    if len(index) and index[-1] - index[0] + 1 == len(index):
+        return slice(int(index[0]), int(index[-1]) + 1)
+    return index
+
+
+class HoverSimulator:
+    """N quadrotors, each flying its scenario (one for all, or one per copy)."""
+
+    def __init__(self, num_envs: int, scenario: Scenario | str | Sequence[Scenario | str], vehicle=None,
                  substeps: int = SUBSTEPS, randomize: Randomization | str | dict | None = None,
                  action_history: int = 0, params: QuadParams | None = None, num_threads: int | None = None,
                  action_rate_penalty: float | None = None, effort_penalty: float | None = None,
                  reward_weights: dict[str, float] | RewardWeights | None = None):
         self.num_envs = n = check_int("num_envs", num_envs, 1, meaning="the number of copies")
         substeps = check_int("substeps", substeps, 1, MAX_SUBSTEPS, "RK4 sub-steps per 10 ms control step")
-        self.scenario = scenario
+        self.scenarios = scenarios = per_copy_scenarios(scenario, n)
+        """Each copy's scenario."""
+        self.scenario = scenarios[0]
+        """The scenario of copy 0 (of every copy unless a list was given)."""
+        distinct = list({id(s): s for s in scenarios}.values())  # in order of first use
+        self.mixed = len(distinct) > 1
+        """Whether the copies fly more than one scenario."""
         if isinstance(vehicle, (list, tuple)):  # one vehicle per copy
             if len(vehicle) != n:
                 raise ValueError(f"vehicle: a list needs one vehicle per copy ({n}), got {len(vehicle)}")
-            bases = [scenario.resolve_vehicle(v, params) for v in vehicle]
+            bases = [s.resolve_vehicle(v, params) for s, v in zip(scenarios, vehicle)]
         else:
-            bases = [scenario.resolve_vehicle(vehicle, params)] * n
+            resolved = {id(s): s.resolve_vehicle(vehicle, params) for s in distinct}
+            bases = [resolved[id(s)] for s in scenarios]
         self.base_vehicles: list[Vehicle] = bases
         """Each copy's base vehicle (with the scenario's ``param_overrides``); it flies it or a draw around it."""
         self.vehicle = bases[0]
@@ -105,7 +146,13 @@ class HoverSimulator:
         self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (kept only with an action_rate weight)
 
         self.state = np.zeros((n, N_STATE))
-        self.target = np.tile(np.asarray(scenario.target, dtype=np.float64), (n, 1))
+        self.target = np.array([s.target for s in scenarios], dtype=np.float64)
+        self.airborne = np.array([s.airborne for s in scenarios])
+        """(N,) whether each copy's episodes start in the air (hovering) rather than on the ground."""
+        self.wind_models = np.array([s.wind.name for s in scenarios])
+        """(N,) str: the name of each copy's wind model."""
+        self.max_episode_steps = np.array([s.max_episode_steps for s in scenarios], dtype=np.int64)
+        """(N,) each copy's scenario's time limit, steps (duration / 0.01 s)."""
         self.steps = np.zeros(n, dtype=np.int64)
         self.wind = np.zeros((n, 3))
         self.rotor_speeds = np.zeros((n, 4))
@@ -116,14 +163,28 @@ class HoverSimulator:
         """The measured observation (N, 12) (the true one for a vehicle without sensor noise)."""
         self.reward = np.zeros(n)
         self.code = np.zeros(n, dtype=np.int64)
-        self._wind_process = scenario.wind.process(n, DT)
         if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer))
                                         or num_threads < 1):
             raise ValueError(f"num_threads must be an int >= 1 (or None: numba's thread count), got {num_threads!r}")
         self.chunks = kernel.parallel_chunks(n, num_threads)
         """Blocks the batch is stepped in on numba's threads (1: serial; see :mod:`quadhover_env.kernel`)."""
-        if self.chunks > 1 and hasattr(self._wind_process, "set_chunks"):
-            self._wind_process.set_chunks(self.chunks)
+        # one wind process per distinct scenario, over its copies (local index 0.. in copy order)
+        group = np.array([next(k for k, d in enumerate(distinct) if d is s) for s in scenarios], dtype=np.int64)
+        self._group = group
+        self._local = np.empty(n, dtype=np.int64)
+        self._winds = []
+        """(rows, process) per distinct scenario: ``wind[rows]`` is its process's velocity."""
+        for k, s in enumerate(distinct):
+            members = np.flatnonzero(group == k)
+            self._local[members] = np.arange(len(members))
+            process = s.wind.process(len(members), DT)
+            chunks = kernel.parallel_chunks(len(members), num_threads)
+            if chunks > 1 and hasattr(process, "set_chunks"):
+                process.set_chunks(chunks)
+            self._winds.append((_rows(members), process))
+        self._wind_process = self._winds[0][1]
+        self._blowing = [(rows, p) for (rows, p), s in zip(self._winds, distinct) if not isinstance(s.wind, NoWind)]
+        """The processes whose air moves (a NoWind copy's wind stays the 0 of its reset)."""
         assert self.prm.shape == (n, N_PARAMS) and self.sensor.shape == (n, N_SENSOR)
 
     def _pack(self, index: np.ndarray) -> None:
@@ -182,9 +243,17 @@ class HoverSimulator:
     def reset(self, index: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Start new episodes for the vehicles in ``index``; vehicle index[j] draws only from rngs[j]."""
         index = np.asarray(index, dtype=np.int64)
+        scenarios = self.scenarios
         for j, i in enumerate(index):
-            self.state[i] = self.scenario.sample_initial_state(rngs[j])
-        self._wind_process.reset(index, rngs)
+            self.state[i] = scenarios[i].sample_initial_state(rngs[j])
+        if not self.mixed:
+            self._wind_process.reset(index, rngs)
+        else:
+            group = self._group[index]
+            for k, (_, process) in enumerate(self._winds):
+                sel = np.flatnonzero(group == k)
+                if len(sel):
+                    process.reset(self._local[index[sel]], [rngs[j] for j in sel])
         if self.randomize is not None:
             u = np.array([rng.random(len(self.randomize.ranges)) for rng in rngs]).reshape(len(index), -1)
             self.description[index] = self.randomize.draw(self._base_description[index], u, self._floating_limit[index])
@@ -194,7 +263,7 @@ class HoverSimulator:
             self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)
             self.bias[i] = np.repeat(self._bias_std[i], 3) * rng.standard_normal(N_OBS)
         # motors at rest on the ground; at hover speed for a start in the air (it was hovering)
-        speed = self.hover_omega[index] if self.scenario.airborne else np.zeros(len(index))
+        speed = np.where(self.airborne[index], self.hover_omega[index], 0.0)
         self.rotor_speeds[index] = speed[:, None]
         self.command[index] = speed[:, None]
         self.line[index] = speed[:, None, None]
@@ -208,7 +277,11 @@ class HoverSimulator:
 
     def step(self, action: np.ndarray) -> None:
         """Advance every vehicle by one control step; results land in ``obs``, ``reward``, ``code``."""
-        self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
+        if not self.mixed:
+            self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
+        else:
+            for rows, process in self._blowing:
+                self.wind[rows] = process.velocity(self.steps[rows] * self.dt)
         args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
                 self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,

@@ -1,7 +1,9 @@
 """``QuadHoverVectorEnv``: N copies of ``QuadHover-v0`` stepped by one kernel call (no Python loop over envs).
 
 Copy i seeded with ``seed + i`` is the single env seeded ``seed + i``: same initial state, same wind
-realisation, bit-identical observations, rewards and flags under the same actions.
+realisation, bit-identical observations, rewards and flags under the same actions. The copies may fly
+different scenarios (``scenario=["hover", "hover", "gust", ...]``, one per copy), still in one kernel
+call; copy i is then the single env of ``scenario[i]`` seeded ``seed + i``.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from .params import QuadParams
 from .randomization import Randomization
-from .scenarios import Scenario, get_scenario
+from .scenarios import Scenario
 from .simulator import SUBSTEPS, HoverSimulator, check_action
 from .info import STEP_KEYS, VectorInfo
 from .spaces import N_ACTION, observation_bounds
@@ -30,9 +32,12 @@ class QuadHoverVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of copies N.
-        scenario: name or :class:`~quadhover_env.scenarios.Scenario` (one for all copies).
+        scenario: name or :class:`~quadhover_env.scenarios.Scenario` (one for all copies), or a list of
+            N of them, one per copy (a mix: each copy has its scenario's start, target, wind and time limit).
         params: :class:`~quadhover_env.params.QuadParams`.
-        max_episode_steps: time limit in steps; default the scenario's duration / 0.01 s.
+        max_episode_steps: time limit in steps, for every copy; default each copy's scenario's duration /
+            0.01 s. The attribute is an int, or an (N,) int array if the copies' limits differ (it may be
+            set to either).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an episode
             ends returns the reset observation with reward 0) or ``AutoresetMode.SAME_STEP`` (the
             finished copy is reset at once; its last observation and info are in
@@ -65,7 +70,7 @@ class QuadHoverVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        scenario: str | Scenario = "hover",
+        scenario: str | Scenario | Sequence[str | Scenario] = "hover",
         params: QuadParams | None = None,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
@@ -88,15 +93,22 @@ class QuadHoverVectorEnv(VectorEnv):
                              f"{modes[0].value!r}, {modes[1].value!r}), got {autoreset_mode!r}")
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
-        self.scenario = get_scenario(scenario)
-        self.sim = HoverSimulator(num_envs, self.scenario, vehicle, substeps, randomize, action_history, params,
+        self.sim = HoverSimulator(num_envs, scenario, vehicle, substeps, randomize, action_history, params,
                                    num_threads, action_rate_penalty, effort_penalty, reward_weights)
+        self.scenarios = self.sim.scenarios
+        """Each copy's scenario."""
+        self.scenario = self.sim.scenario
+        """Copy 0's scenario (every copy's unless a list was given)."""
         self.reward_weights = self.sim.reward_weights
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
         self.num_envs = n = self.sim.num_envs
-        self.max_episode_steps = self.scenario.max_episode_steps if max_episode_steps is None else check_int(
-            "max_episode_steps", max_episode_steps, 1, meaning="the time limit in steps; None: the scenario's")
+        if max_episode_steps is None:
+            limits = self.sim.max_episode_steps
+            self.max_episode_steps = int(limits[0]) if (limits == limits[0]).all() else limits.copy()
+        else:
+            self.max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1,
+                                               meaning="the time limit in steps; None: the scenario's")
         self.render_mode = None
         self.single_action_space = gym_spaces.Box(-1.0, 1.0, (N_ACTION,), np.float32)
         self.single_observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history), dtype=np.float32)

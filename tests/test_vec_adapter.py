@@ -119,10 +119,11 @@ def test_vec_env_api_checks():
     with pytest.raises(AttributeError):
         adapter.get_attr("no_such_attribute")
     assert len(adapter.get_attr("np_random")) == 10
-    adapter.set_attr("max_episode_steps", 5, indices=[0, 1])  # both hover envs: allowed
-    assert adapter.get_attr("max_episode_steps", 0) == [5]
-    with pytest.raises(ValueError, match="all 2 envs of scenario 'gust'"):
-        adapter.set_attr("max_episode_steps", 5, indices=2)
+    assert adapter.get_attr("max_episode_steps", [0, 2, 9]) == [2000, 3000, 1000]  # each env's scenario's
+    adapter.set_attr("max_episode_steps", 5, indices=[0, 1])  # a per-env time limit: allowed for some envs
+    assert adapter.get_attr("max_episode_steps", [0, 1, 2]) == [5, 5, 3000]
+    with pytest.raises(ValueError, match="must target all 10 envs"):
+        adapter.set_attr("reward_weights", None, indices=2)
     assert adapter.env_method("close", indices=[0]) == [None]
     assert adapter.env_is_wrapped(gym.Wrapper) == [False] * 10
     assert adapter.seed(5) == list(range(5, 15))
@@ -156,7 +157,7 @@ class PublicOnly:
 
 def test_adapter_uses_only_the_public_vector_env_interface():
     adapter = QuadHoverSB3VecEnv([SHORT, "tilted"], n_envs=4)
-    adapter.vector_envs = [PublicOnly(v) for v in adapter.vector_envs]
+    adapter.vector_env = PublicOnly(adapter.vector_env)
     dummy = dummy_like(adapter)
     adapter.seed(11)
     dummy.seed(11)
