@@ -13,12 +13,25 @@ import quadhover_env  # noqa: F401  (registers QuadHover-v0)
 from quadhover_env import QuadHoverEnv, QuadHoverVectorEnv, QuadParams, get_scenario
 from quadhover_env.info import RESET_KEYS, STEP_KEYS, row, rows
 from quadhover_env.spaces import omega_to_action
+from quadhover_env.wind import OneMinusCosineGust, StepGust
 
 HOVER = float(omega_to_action(QuadParams().hover_omega, QuadParams().max_omega))
 SHORT_TURBULENCE = dataclasses.replace(get_scenario("turbulence"), name="short_turbulence", duration=0.25,
                                        start_position=(-1.0, 0.0, -1.0), start_tilt=0.3)
 """25 steps, airborne, random tilt and Dryden wind: time limits, crashes and resets come fast, and the
 start state, the wind and (randomised) the vehicle differ from episode to episode."""
+SHORT_GUST = dataclasses.replace(get_scenario("gust"), name="short_gust", duration=0.4,
+                                 wind=StepGust(speed=2.0, start=0.1, duration=0.1))
+"""40 steps from the ground with a step gust in the middle: another start, wind and time limit."""
+SHORT_COSINE = dataclasses.replace(get_scenario("cosine_gust"), name="short_cosine", duration=0.3,
+                                   start_position=(-1.0, 0.0, -1.0), start_tilt=0.2,
+                                   wind=OneMinusCosineGust(random_heading=True, start=0.05, length=0.5))
+"""30 steps, airborne, a 1-cosine gust whose heading is drawn at every reset."""
+SHORT_TILTED = dataclasses.replace(get_scenario("tilted"), name="short_tilted", duration=0.15,
+                                   target=(-0.5, 0.2, -1.2))
+"""15 steps, no wind, its own target."""
+MIX = [SHORT_TURBULENCE, SHORT_GUST, SHORT_TURBULENCE, SHORT_COSINE, SHORT_TILTED, SHORT_GUST, SHORT_TURBULENCE]
+"""A mix of scenarios over 7 copies, interleaved (a scenario's copies are not contiguous)."""
 
 
 class Single:
@@ -59,9 +72,23 @@ def assert_same_info(vector_info: dict, single_info: dict, where: str) -> None:
 
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
 def test_vector_copy_infos_equal_single_env_infos_through_resets(mode):
-    n, steps, seed = 4, 120, 21
-    venv = QuadHoverVectorEnv(n, SHORT_TURBULENCE, autoreset_mode=mode, randomize="realistic")
-    singles = [Single(SHORT_TURBULENCE, randomize="realistic") for _ in range(n)]
+    check_copies_are_single_envs([SHORT_TURBULENCE] * 4, SHORT_TURBULENCE, mode)
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_mixed_scenario_copy_is_the_single_env_of_its_scenario_through_resets(mode):
+    """Copy i of a vector env flying a scenario mix is the single env of scenario[i] seeded seed + i:
+    obs, reward, flags and every info key, through crashes, time limits (each copy its scenario's) and resets."""
+    venv = check_copies_are_single_envs(MIX, MIX, mode)
+    assert [s.name for s in venv.scenarios] == [s.name for s in MIX] and venv.scenario is MIX[0]
+    np.testing.assert_array_equal(venv.max_episode_steps, [s.max_episode_steps for s in MIX])
+
+
+def check_copies_are_single_envs(scenarios, scenario_arg, mode, steps=120, seed=21):
+    """Step a vector env (``scenario=scenario_arg``) and one single env per copy, compare them at every step."""
+    n = len(scenarios)
+    venv = QuadHoverVectorEnv(n, scenario_arg, autoreset_mode=mode, randomize="realistic")
+    singles = [Single(s, randomize="realistic") for s in scenarios]
     vobs, vinfo = venv.reset(seed=seed)
     for i, env in enumerate(singles):
         obs, info = env.reset(seed=seed + i)
@@ -110,6 +137,33 @@ def test_vector_copy_infos_equal_single_env_infos_through_resets(mode):
             for key in STEP_KEYS:
                 np.testing.assert_array_equal(vinfo["final_info"]["_" + key], ended)
     assert resets >= 2 * n and crashes >= 1  # the loop saw many resets, of time limits and of crashes
+    return venv
+
+
+@pytest.mark.parametrize("bad, message", [
+    ([], r"scenario: a list needs one scenario per copy \(3\), got 0 \(an empty list\)"),
+    (["hover", "gust"], r"scenario: a list needs one scenario per copy \(3\), got 2"),
+    (["hover", "gust", "windy"], r"scenario\[2\]: unknown scenario 'windy'; valid names: hover, gust"),
+    (["hover", 3, "gust"], r"scenario\[1\] must be a name or a Scenario, got 3"),
+    (7, r"scenario must be a name, a Scenario or a list of 3"),
+])
+def test_bad_scenario_mixes_raise_naming_the_argument(bad, message):
+    with pytest.raises(ValueError, match=message):
+        QuadHoverVectorEnv(3, bad)
+
+
+def test_mixed_scenarios_step_in_one_kernel_call(monkeypatch):
+    """A mix is one simulator: one kernel call per step, whatever the number of scenarios."""
+    from quadhover_env import kernel
+
+    venv = QuadHoverVectorEnv(len(MIX), MIX)
+    venv.reset(seed=0)
+    calls = []
+    step = kernel.step
+    monkeypatch.setattr(kernel, "step", lambda *args: calls.append(len(args[0])) or step(*args))
+    for _ in range(3):
+        venv.step(np.full((len(MIX), 4), HOVER))
+    assert calls == [len(MIX)] * 3
 
 
 def test_vector_reset_info_without_seed_continues_each_stream():

@@ -168,3 +168,19 @@ def test_adapter_uses_only_the_public_vector_env_interface():
         actions = np.full((4, 4), HOVER, dtype=np.float32)
         assert_same_step(adapter.step(actions), dummy.step(actions), t)
         assert_same_infos(adapter.reset_infos, dummy.reset_infos, t)
+
+
+def test_all_scenarios_step_in_one_kernel_call(monkeypatch):
+    """``--scenario all``: one vector env flies the mix, so one kernel call steps all envs (not one per scenario)."""
+    from quadhover_env import kernel
+
+    adapter = QuadHoverSB3VecEnv("all", n_envs=10)
+    adapter.seed(0)
+    adapter.reset()
+    calls = []
+    step = kernel.step
+    monkeypatch.setattr(kernel, "step", lambda *args: calls.append(len(args[0])) or step(*args))
+    for _ in range(3):
+        adapter.step(np.full((10, 4), HOVER, dtype=np.float32))
+    assert calls == [10] * 3
+    assert [s.name for s in adapter.get_attr("scenario")] == adapter.scenario_names
