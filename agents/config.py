@@ -132,7 +132,7 @@ class TrainConfig:
     seed: int = 0
     """Seed of the model (torch, numpy) and of the training envs (env i resets with seed + i)."""
     n_envs: int = 20
-    """Parallel envs, all stepped by one kernel call per scenario; 20 = 4 per scenario for 'all'.
+    """Parallel envs, all stepped by one kernel call (a mix of scenarios); 20 = 4 per scenario for 'all'.
     More envs make rollouts cheaper per sample, but the 10 gradient epochs (~55 us per sample)
     then dominate (benchmarks/bench_train.py), and each update sees n_steps * n_envs samples.
     512 envs x 128 steps with 2 epochs x 2048 ran 8.7x more env-steps/s but needed 2-8 M steps

@@ -11,7 +11,8 @@ size, epochs; network, learning rate and the rest always the defaults), the same
 VecNormalize stack, the same n_envs, the same scenarios in the same env order and the same torch threads:
 
 * ``DummyVecEnv([lambda: gym.make("QuadHover-v0", scenario=s), ...])``: one Python ``step`` per env;
-* ``QuadHoverSB3VecEnv`` (:mod:`agents.vec_adapter`): one ``QuadHoverVectorEnv`` call per scenario per step;
+* ``QuadHoverSB3VecEnv`` (:mod:`agents.vec_adapter`): one ``QuadHoverVectorEnv`` call per step (the
+  scenario mix in one simulator: one kernel call);
 * ``ideal VecEnv``: a VecEnv whose ``step`` costs nothing (it returns preallocated arrays and empty
   infos). Its row is what PPO itself costs, so ``ideal / Dummy`` is the largest speed-up *any*
   environment could give at these hyperparameters.
