@@ -63,20 +63,9 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: 
     ``suffix`` is the temporary file's extension (some writers, e.g. ``np.savez`` or SB3's
     ``save``, append one if it is missing); default: ``path``'s own.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=temp_prefix(path.name),
-                               suffix=suffix if suffix is not None else path.suffix)
-    os.close(fd)
-    try:
+    with _replacing(path, suffix) as tmp:
         write(tmp)
-        os.chmod(tmp, 0o666 & ~current_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return Path(path)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -101,13 +90,21 @@ def _jsonable(value):
 def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[IO]:
     """``open`` a temporary file beside ``path`` for incremental writing; on a clean exit it becomes
     ``path`` (umask permissions, ``os.replace``); on an exception it is removed and ``path`` is untouched."""
+    with _replacing(path) as tmp, open(tmp, mode, **kwargs) as f:
+        yield f
+
+
+@contextlib.contextmanager
+def _replacing(path: str | os.PathLike, suffix: str | None = None) -> Iterator[str]:
+    """A temporary file beside ``path`` to write; on a clean exit it gets the umask's permissions and
+    replaces ``path`` (``os.replace``), on an exception it is removed and ``path`` is untouched."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=temp_prefix(path.name), suffix=path.suffix)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=temp_prefix(path.name),
+                               suffix=suffix if suffix is not None else path.suffix)
     os.close(fd)
     try:
-        with open(tmp, mode, **kwargs) as f:
-            yield f
+        yield tmp
         os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, path)
     except BaseException:

@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import yaml
 
 from agents.cli import build_parser, main
 from agents.config import TrainConfig, field_docs, to_json_dict
+from train_process import wait_for_first_rollout
 
 # tiny budgets (CleanRL / SB3 test habit): 4 envs x 64 steps per rollout, an 8-unit network
 TINY = ["--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--net-arch", "8",
@@ -132,11 +132,7 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
                              "10000000", "--out", str(out), "--eval-freq", "0", "--checkpoint-freq", "0", *TINY],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
     try:
-        deadline = time.monotonic() + 60
-        progress = out / "progress.csv"
-        while not (progress.is_file() and progress.stat().st_size > 0):  # a rollout has been trained on
-            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-            time.sleep(0.2)
+        wait_for_first_rollout(proc, out, timeout=60)  # a rollout has been trained on
         proc.send_signal(signal.SIGINT)
         _, stderr = proc.communicate(timeout=60)
     finally:

@@ -18,6 +18,7 @@ import pytest
 
 from agents.cli import main
 from agents.run_folder import LOCK_NAME, RunLock
+from train_process import wait_for_first_rollout
 
 TINY = ["--scenario", "hover", "--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1",
         "--net-arch", "8", "--n-eval-episodes", "1", "--no-progress-bar", "--verbose", "0"]
@@ -199,11 +200,7 @@ def test_sigterm_saves_a_checkpoint_and_redirected_output_has_no_progress_bar(tm
                              "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
     try:
-        deadline = time.monotonic() + 120
-        progress = out / "progress.csv"
-        while not (progress.is_file() and progress.stat().st_size > 0):  # a rollout has been trained on
-            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-            time.sleep(0.2)
+        wait_for_first_rollout(proc, out, timeout=120)  # a rollout has been trained on
         proc.send_signal(signal.SIGTERM)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
