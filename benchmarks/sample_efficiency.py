@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_time_to_beat import (Checkpoint, SeedResult, beats, fuzzy_reference, print_table,  # noqa: E402
+from bench_time_to_beat import (Checkpoint, SeedResult, beats, fuzzy_reference, print_table, split_train_options,  # noqa: E402
                                 run_seed, run_seeds, summarize)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,11 +128,7 @@ def markdown_curve(cur: dict[str, np.ndarray], ref: dict[str, float], every: int
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    extra: list[str] = []
-    if "--" in argv:
-        i = argv.index("--")
-        argv, extra = argv[:i], argv[i + 1:]
+    argv, extra = split_train_options(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="0,1,2,3,4")
     parser.add_argument("--timesteps", type=int, default=200_000)
