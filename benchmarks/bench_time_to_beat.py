@@ -30,84 +30,23 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import signal
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-GUST_SEEDS = list(range(5))
-"""Episode seeds of the gust scorecard (the same for PPO and the fuzzy controller)."""
-_STEPS_RE = re.compile(r"^rl_model_(\d+)_steps\.zip$")
-
-
-def gust_score(policy) -> dict[str, float]:
-    """Worst gust peak deviation (m), worst IAE (m s) and crash count over the 5 gust episodes."""
-    from quadhover_env.rollout import rollout
-    from quadhover_env.scoring import score
-
-    s = score(rollout(policy, "gust", GUST_SEEDS))
-    peak = s["gust_peak_deviation"]
-    return {"peak": float(np.nanmax(peak)) if np.isfinite(peak).any() else float("inf"),
-            "iae": float(np.max(s["iae"])), "crashes": int(s["crashed"].sum())}
-
-
-def beats(s: dict[str, float], ref: dict[str, float]) -> bool:
-    """0 crashes, lower peak deviation and lower IAE than ``ref``."""
-    return s["crashes"] == 0 and s["peak"] < ref["peak"] and s["iae"] < ref["iae"]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from agents.time_to_beat import (GUST_SEEDS, BeatRun as SeedResult, Checkpoint, beats, gust_score,  # noqa: E402,F401
+                                 reference_score, watch_training)
 
 
 def fuzzy_reference() -> dict[str, float]:
-    from agents.policies import make_policy
-
-    return gust_score(make_policy("fuzzy"))
-
-
-@dataclass
-class Checkpoint:
-    steps: int
-    wall: float
-    """s from the launch, without the time the trainer was suspended for scoring."""
-    file_time: float
-    """s from the launch to the file's modification time (suspensions included)."""
-    score: dict[str, float]
-    beats: bool
-
-
-@dataclass
-class SeedResult:
-    seed: int
-    command: list[str]
-    checkpoints: list[Checkpoint] = field(default_factory=list)
-    load_start: float = 0.0
-    load_end: float = 0.0
-    returncode: int | None = None
-
-    @property
-    def first_beat(self) -> Checkpoint | None:
-        return next((c for c in self.checkpoints if c.beats), None)
-
-    @property
-    def throughput(self) -> float:
-        """env-steps/s between the first and the last checkpoint (nan with fewer than 2)."""
-        c = self.checkpoints
-        if len(c) < 2 or c[-1].wall <= c[0].wall:
-            return float("nan")
-        return (c[-1].steps - c[0].steps) / (c[-1].wall - c[0].wall)
-
-    @property
-    def startup(self) -> float:
-        """Launch to the first checkpoint, minus collecting its steps at :attr:`throughput`, s."""
-        if not self.checkpoints or not np.isfinite(self.throughput):
-            return float("nan")
-        return self.checkpoints[0].wall - self.checkpoints[0].steps / self.throughput
+    return reference_score("fuzzy")
 
 
 def train_command(seed: int, out: Path, timesteps: int, checkpoint_every: int, extra: list[str]) -> list[str]:
@@ -120,70 +59,19 @@ def train_command(seed: int, out: Path, timesteps: int, checkpoint_every: int, e
 
 def run_seed(seed: int, timesteps: int, checkpoint_every: int, extra: list[str], ref: dict[str, float],
              full: bool = False, env: dict[str, str] | None = None, log=print) -> SeedResult:
-    """Train one seed in a subprocess, scoring checkpoints as they appear with the trainer suspended."""
-    from agents.policies import load_sb3_policy
-
+    """Train one seed in a subprocess, scoring checkpoints as they appear with the trainer suspended
+    (:func:`agents.time_to_beat.watch_training`)."""
     with tempfile.TemporaryDirectory(prefix="ttb_") as tmp:
         out = Path(tmp) / "run"
         cmd = train_command(seed, out, timesteps, checkpoint_every, extra)
-        result = SeedResult(seed, cmd, load_start=os.getloadavg()[0])
-        ckdir = out / "checkpoints"
-        seen: set[int] = set()
-        suspended: list[tuple[float, float]] = []  # (from, to) wall-clock intervals the trainer was stopped
-        t0 = time.time()
-        errfile = open(Path(tmp) / "stderr.txt", "w+b")
-        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=errfile)
+        return watch_training(cmd, out / "checkpoints", ref, seed=seed, full=full, env=env, log=log,
+                              score=lambda path: gust_score(_load(path)))
 
-        def pending() -> list[tuple[int, Path]]:
-            found = []
-            for p in ckdir.glob("rl_model_*_steps.zip") if ckdir.is_dir() else ():
-                m = _STEPS_RE.match(p.name)
-                if m and int(m[1]) not in seen and (ckdir / f"rl_model_vecnormalize_{m[1]}_steps.pkl").is_file():
-                    found.append((int(m[1]), p))
-            return sorted(found)
 
-        try:
-            done = False
-            while not done:
-                running = proc.poll() is None
-                new = pending()
-                if not new and not running:
-                    break
-                if not new:
-                    time.sleep(0.05)
-                    continue
-                stop_at = time.time()
-                if running:
-                    proc.send_signal(signal.SIGSTOP)
-                try:
-                    for steps, path in new:
-                        seen.add(steps)
-                        mtime = path.stat().st_mtime
-                        wall = mtime - t0 - sum(b - a for a, b in suspended if b <= mtime)
-                        s = gust_score(load_sb3_policy(path))
-                        c = Checkpoint(steps, wall, mtime - t0, s, beats(s, ref))
-                        result.checkpoints.append(c)
-                        log(f"  seed {seed}: {steps:>8,} steps {wall:6.1f} s  crashes {s['crashes']} "
-                            f"peak {s['peak']:.3f} IAE {s['iae']:.3f}{'  BEATS' if c.beats else ''}")
-                        if c.beats and not full:
-                            done = True
-                            break
-                finally:
-                    if running:
-                        proc.send_signal(signal.SIGCONT)
-                    suspended.append((stop_at, time.time()))
-        finally:  # also on an exception or SIGTERM: never leave the trainer behind
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGCONT)
-                proc.kill()
-        result.returncode = proc.wait()
-        errfile.seek(0)
-        err = errfile.read().decode(errors="replace")
-        errfile.close()
-        if proc.returncode not in (0, -signal.SIGKILL):
-            log(f"  seed {seed}: quadhover train exited {proc.returncode}: {err[-2000:]}")
-        result.load_end = os.getloadavg()[0]
-    return result
+def _load(path: Path):
+    from agents.policies import load_sb3_policy
+
+    return load_sb3_policy(path)
 
 
 def run_seeds(fn, seeds: list[int], jobs: int = 1) -> list:

@@ -56,10 +56,67 @@ def test_grid_is_the_cartesian_product_with_stable_ids():
     ({"search": {"space": {"n_epochs": {"randint": [5, 20]}}, "metric": "reward"}}, "search.metric: unknown"),
     ({"grid": {"seed": [0]}, "evaluation": {"scenarios": ["moon"]}}, "evaluation.scenarios: unknown 'moon'"),
     ({"grid": {"seed": [0]}, "evaluation": {"metrics": ["gust_peak_altitude"]}}, "with a better direction"),
+    ({"grid": {"seed": [0]}, "beat": {"reference": "oracle"}}, "beat.reference: unknown policy 'oracle'"),
+    ({"grid": {"seed": [0]}, "beat": {"checkpoint_every": 0}}, "beat.checkpoint_every: expected an integer >= 1"),
+    ({"grid": {"seed": [0]}, "beat": {"every": 10}}, "beat: unknown key 'every'"),
+    ({"grid": {"seed": [0]}, "beat": {}, "train": {"checkpoint_freq": 5}}, "checkpoint_freq: set by the beat section"),
+    ({"search": {"space": {"n_epochs": {"randint": [5, 20]}}, "metric": "steps_to_beat"},
+      "train": {"eval_freq": 5}}, "eval_freq: set by the beat section"),
 ])
 def test_bad_specs_name_the_key(data, message):
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         parse_spec(data)
+
+
+def test_a_time_to_beat_objective_implies_a_beat_section_and_round_trips():
+    from agents.sweep.spec import Beat, spec_from_json
+
+    spec = parse_spec({"search": {"space": {"n_epochs": {"randint": [5, 20]}}, "metric": "time_to_beat_s"}})
+    assert spec.beat == Beat("fuzzy", 10_000)
+    assert spec_from_json(spec.to_json()) == spec
+    plain = parse_spec({"grid": {"seed": [0]}})
+    assert plain.beat is None and spec_from_json(plain.to_json()) == plain
+    cfg = train_config({"seed": 3}, out="x", beat=Beat("pid", 64))
+    assert (cfg.checkpoint_freq, cfg.eval_freq, cfg.seed) == (64, 0, 3)
+
+
+def test_beat_trial_stops_at_the_first_beating_checkpoint_and_evaluates_it(tmp_path, monkeypatch):
+    """A beat trial without Ray: the trainer is killed at the (patched) first beat, whose checkpoint is
+    the evaluated model; a trial that never beats is censored at twice its budget."""
+    import agents.time_to_beat as ttb
+    from agents.sweep.report import time_to_beat_rows
+    from agents.sweep.trial import run_trial
+
+    calls = []
+
+    def second_beats(s, ref):
+        calls.append(1)
+        return len(calls) >= 2
+
+    monkeypatch.setattr(ttb, "beats", second_beats)
+    train = dict(TINY_TRAIN, timesteps=10**6)
+    for key in ("eval_freq", "checkpoint_freq"):
+        train.pop(key)
+    base = dict(sweep_dir=str(tmp_path), evaluation=TINY_EVAL, beat=dict(reference="pid", checkpoint_every=64))
+    res = run_trial(dict(base, trial_id="t0", train=train, varying={"seed": 0}))
+    assert res["beat"] is True and res["steps_to_beat"] == 128 and res["beat_reference"] == "pid"
+    assert 0 < res["time_to_beat_s"] < res["train_wall_time_s"]
+    record = json.loads((tmp_path / "trials" / "t0" / "beat.json").read_text())
+    assert [c["steps"] for c in record["checkpoints"]] == [64, 128]
+    assert record["checkpoints"][1]["path"].endswith("rl_model_128_steps.zip")
+    assert not (tmp_path / "trials" / "t0" / "train" / "model.zip").exists()  # stopped, not trained to 1 M
+    rows = json.loads((tmp_path / "trials" / "t0" / "scorecard.json").read_text())
+    assert len(rows) == TINY_EVAL["episodes"]
+
+    monkeypatch.setattr(ttb, "beats", lambda s, ref: False)
+    res1 = run_trial(dict(base, trial_id="t1", train=dict(train, timesteps=128), varying={"seed": 1}))
+    assert res1["beat"] is False and res1["steps_to_beat"] == 256
+    assert res1["time_to_beat_s"] == pytest.approx(2 * res1["train_wall_time_s"], abs=0.02)
+    assert (tmp_path / "trials" / "t1" / "train" / "model.zip").is_file()
+    # the report: censored trials count as not beaten (inf), so a median over 3 trials with 2 beats is finite
+    summary = time_to_beat_rows([dict(res, policy="p"), dict(res, policy="p"), dict(res1, policy="p")])
+    assert summary == [dict(policy="p", reference="pid", trials=3, beat=2, median_steps=128.0, max_steps=np.inf,
+                            median_s=res["time_to_beat_s"], max_s=np.inf)]
 
 
 def test_train_argv_reproduces_the_config_through_the_cli():

@@ -101,7 +101,9 @@ def test_benchmark_clock_excludes_scoring_and_stops_at_the_first_beat(tmp_path, 
     # can write several before the first suspension, so the order is only non-decreasing)
     assert excluded[0] == 0 and excluded[0] <= excluded[1] <= excluded[2]
 
-    monkeypatch.setattr(b, "beats", lambda s, ref: True)  # every checkpoint "beats": stop at the first
+    import agents.time_to_beat
+
+    monkeypatch.setattr(agents.time_to_beat, "beats", lambda s, ref: True)  # every checkpoint "beats": stop at the first
     res = b.run_seed(0, 1_000_000, 128, extra, ref, log=lambda *_: None)
     assert [c.steps for c in res.checkpoints] == [128] and res.first_beat is res.checkpoints[0]
     assert res.returncode != 0  # killed, not trained to the end

@@ -9,6 +9,7 @@
 | ``profiles.csv`` | metric, policy, tau, fraction of samples reaching tau and its band |
 | ``episodes.csv`` | every scored episode: policy, run, scenario, seed, metrics |
 | ``iqm.png``, ``profiles.png`` | interval estimates and performance profiles |
+| ``time_to_beat.csv`` | with a ``beat`` section: per trial, whether and when it beat the reference |
 """
 
 from __future__ import annotations
@@ -126,6 +127,7 @@ def markdown(agg: dict, trials: list[dict], errors: list[dict], evaluation: Eval
         node = t.get("node", {})
         lines.append(f"| {t['trial_id']} | {t['policy']} | {_fmt(t.get('crash_fraction', float('nan')))} | "
                      f"{_fmt(t.get('wall_time_s', float('nan')))} | {node.get('node_ip', node.get('hostname', '-'))} |")
+    lines += _time_to_beat_lines(trials)
     if errors:
         lines += ["", "## Failed trials", "", "| trial | error |", "|---|---|"]
         for e in errors:
@@ -133,6 +135,41 @@ def markdown(agg: dict, trials: list[dict], errors: list[dict], evaluation: Eval
     lines += ["", "Performance profiles: profiles.png, profiles.csv; interval estimates: iqm.png; "
               "every episode: episodes.csv.", ""]
     return "\n".join(lines)
+
+
+def time_to_beat_rows(trials: list[dict]) -> list[dict]:
+    """Per policy group of the trials that measured it: trials that beat, and the median steps and
+    seconds to beat over all its trials (inf when the median trial did not beat: censored values rank last)."""
+    groups: dict[str, list[dict]] = {}
+    for t in trials:
+        if "beat" in t:
+            groups.setdefault(t["policy"], []).append(t)
+    rows = []
+    for policy, ts in groups.items():
+        steps = [t["steps_to_beat"] if t["beat"] else np.inf for t in ts]
+        secs = [t["time_to_beat_s"] if t["beat"] else np.inf for t in ts]
+        rows.append(dict(policy=policy, reference=ts[0].get("beat_reference", ""), trials=len(ts),
+                         beat=sum(bool(t["beat"]) for t in ts), median_steps=float(np.median(steps)),
+                         max_steps=float(np.max(steps)), median_s=float(np.median(secs)), max_s=float(np.max(secs))))
+    return rows
+
+
+def _time_to_beat_lines(trials: list[dict]) -> list[str]:
+    rows = time_to_beat_rows(trials)
+    if not rows:
+        return []
+    lines = ["", f"## Time to beat {rows[0]['reference']} on the gust scorecard", "",
+             "Launch of quadhover train to the first checkpoint with 0 crashes and a lower worst-episode gust peak "
+             "deviation and IAE (agents.time_to_beat; scoring off the clock). Wall times of trials run side by side "
+             "are inflated; the steps are exact.", "",
+             "| policy | beat / trials | median steps | max steps | median s | max s |", "|---|---|---|---|---|---|"]
+    def cell(v: float) -> str:
+        return "not beaten" if np.isinf(v) else _fmt(v)
+
+    for r in rows:
+        lines.append(f"| {r['policy']} | {r['beat']} / {r['trials']} | {cell(r['median_steps'])} | "
+                     f"{cell(r['max_steps'])} | {cell(r['median_s'])} | {cell(r['max_s'])} |")
+    return lines
 
 
 def _plots(agg: dict, out: Path) -> None:
@@ -192,6 +229,11 @@ def write_report(out: Path, policies: dict[str, list[dict]], runs: dict[str, int
         dict(metric=m, policy=p, tau=t, fraction=f, low=lo, high=hi) for m in agg for p, prof in agg[m]["profile"].items()
         for t, f, lo, hi in zip(agg[m]["taus"], prof["fraction"], prof["low"], prof["high"])]))
     atomic_write_text(out / "episodes.csv", _csv([dict(policy=p, **r) for p, rows in policies.items() for r in rows]))
+    beat_trials = [dict(trial_id=t["trial_id"], policy=t["policy"], beat=t["beat"],
+                        steps_to_beat=t["steps_to_beat"] if t["beat"] else "",
+                        time_to_beat_s=t["time_to_beat_s"] if t["beat"] else "") for t in trials if "beat" in t]
+    if beat_trials:
+        atomic_write_text(out / "time_to_beat.csv", _csv(beat_trials))
     atomic_write_text(out / "sweep.md", markdown(agg, trials, errors, evaluation, n_boot))
     if agg:
         _plots(agg, out)

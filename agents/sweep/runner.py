@@ -38,7 +38,7 @@ from typing import Any
 
 from ..atomic import atomic_write_json
 from ..errors import UserError
-from .spec import (SweepSpec, grid_trials, load_spec_file, parse_spec, spec_from_json)
+from .spec import (BEAT_OBJECTIVES, SweepSpec, grid_trials, load_spec_file, parse_spec, spec_from_json)
 from .trial import is_done, run_trial, score_policy
 
 EXIT_TRIAL_FAILED = 1
@@ -204,8 +204,10 @@ def run_tune(out: Path, spec: SweepSpec, cfg: SweepConfig, trial_fn: Callable[[d
     from ray import tune
 
     evaluation = asdict(spec.evaluation)
-    metrics = list(spec.evaluation.metrics) + ([spec.search.metric] if spec.search else [])
-    base = dict(sweep_dir=str(out.resolve()), evaluation=dict(evaluation, metrics=sorted(set(metrics))))
+    scorecard_objective = spec.search is not None and spec.search.metric not in BEAT_OBJECTIVES
+    metrics = list(spec.evaluation.metrics) + ([spec.search.metric] if scorecard_objective else [])
+    base = dict(sweep_dir=str(out.resolve()), evaluation=dict(evaluation, metrics=sorted(set(metrics))),
+                beat=asdict(spec.beat) if spec.beat is not None else None)
     trainable = tune.with_resources(_trainable(trial_fn, base), {"cpu": cfg.cpus_per_trial})
     attempts = sorted(p for p in out.glob("tune-*") if p.is_dir())
     run_config = tune.RunConfig(name=f"tune-{len(attempts) + 1}", storage_path=str(out.resolve()), verbose=0,

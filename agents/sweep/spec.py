@@ -11,7 +11,8 @@ A spec is a YAML or JSON mapping with these keys (every one optional but ``grid`
       timesteps: 200000
     search:               # instead of grid: Optuna (through Ray Tune's OptunaSearch)
       num_samples: 8
-      metric: iae         # a scorecard metric (its IQM over the evaluation episodes) or crash_fraction
+      metric: iae         # a scorecard metric (its IQM over the evaluation episodes), crash_fraction,
+                          # or steps_to_beat / time_to_beat_s (these imply a beat section)
       mode: min
       seed: 0             # the sampler's seed
       space:
@@ -19,6 +20,9 @@ A spec is a YAML or JSON mapping with these keys (every one optional but ``grid`
         n_epochs: {randint: [5, 21]}      # [low, high)
         clip_range: {uniform: [0.1, 0.3]}
         activation: {choice: [tanh, relu]}
+    beat:                 # optional: also measure steps and seconds to beat a reference on the gust
+      reference: fuzzy    # scorecard (agents.time_to_beat); the trainer stops at the first beating
+      checkpoint_every: 10000   # checkpoint, which is then the trial's model
     evaluation:           # the standard evaluation of every trial's final model
       scenarios: [gust]
       episodes: 10        # episode i seeded seed + i, the same for every trial and baseline
@@ -47,7 +51,7 @@ from quadhover_env.scoring import METRICS
 from ..config import TrainConfig
 from ..policies import BUILTIN
 
-SPEC_KEYS = ("grid", "train", "search", "evaluation")
+SPEC_KEYS = ("grid", "train", "search", "beat", "evaluation")
 """Top-level keys of a spec."""
 
 RESERVED = ("out", "resume", "verbose", "progress_bar")
@@ -62,6 +66,14 @@ CRASH_FRACTION = "crash_fraction"
 """Objective: the fraction of evaluation episodes that crashed."""
 
 LOWER_IS_BETTER = {m.key: m.lower_is_better for m in METRICS}
+
+BEAT_OBJECTIVES = ("steps_to_beat", "time_to_beat_s")
+"""Objectives of a trial with a ``beat`` section: env steps and wall seconds (launch to the checkpoint's
+file, scoring excluded) to the first checkpoint that beats the reference. A trial that does not beat
+within its budget is censored: it scores twice its budget (steps) and twice its training time (s)."""
+
+BEAT_FIXED = ("checkpoint_freq", "eval_freq")
+"""TrainConfig fields a ``beat`` section sets itself (checkpoints every ``checkpoint_every``, no evaluation)."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +100,16 @@ class Search:
 
 
 @dataclass(frozen=True)
+class Beat:
+    """Measure every trial's steps and seconds to beat ``reference`` (agents.time_to_beat)."""
+
+    reference: str = "fuzzy"
+    """A built-in policy (quadhover evaluate's names); fuzzy is the paper-literal fuzzy controller."""
+    checkpoint_every: int = 10_000
+    """Env steps between the checkpoints that are scored (the resolution of steps_to_beat)."""
+
+
+@dataclass(frozen=True)
 class SweepSpec:
     """A validated spec (see the module docstring)."""
 
@@ -95,6 +117,7 @@ class SweepSpec:
     train: dict[str, Any] = field(default_factory=dict)
     search: Search | None = None
     evaluation: Evaluation = Evaluation()
+    beat: Beat | None = None
 
     def to_json(self) -> dict[str, Any]:
         return json.loads(json.dumps(dataclasses.asdict(self)))
@@ -215,12 +238,25 @@ def parse_search(data: Any) -> Search:
     search = Search(space=parsed, **{k: data[k] for k in ("num_samples", "metric", "mode", "seed") if k in data})
     if not isinstance(search.num_samples, int) or search.num_samples < 1:
         raise ValueError(f"search.num_samples: expected an integer >= 1, got {search.num_samples!r}")
-    objectives = [m.key for m in METRICS if m.lower_is_better is not None] + [CRASH_FRACTION]
+    objectives = [m.key for m in METRICS if m.lower_is_better is not None] + [CRASH_FRACTION, *BEAT_OBJECTIVES]
     if search.metric not in objectives:
         raise ValueError(f"search.metric: unknown {search.metric!r}; valid: {', '.join(objectives)}")
     if search.mode not in ("min", "max"):
         raise ValueError(f"search.mode: expected min or max, got {search.mode!r}")
     return search
+
+
+def parse_beat(data: Any) -> Beat:
+    if not isinstance(data, dict):
+        raise ValueError("beat: expected a mapping with keys reference, checkpoint_every (or {} for the defaults)")
+    _check_keys("beat", data, tuple(f.name for f in dataclasses.fields(Beat)))
+    beat = Beat(**data)
+    if beat.reference not in BUILTIN:
+        raise ValueError(f"beat.reference: unknown policy {beat.reference!r}; valid: {', '.join(BUILTIN)}")
+    if isinstance(beat.checkpoint_every, bool) or not isinstance(beat.checkpoint_every, int) \
+            or beat.checkpoint_every < 1:
+        raise ValueError(f"beat.checkpoint_every: expected an integer >= 1 (env steps), got {beat.checkpoint_every!r}")
+    return beat
 
 
 def parse_evaluation(data: Any) -> Evaluation:
@@ -279,7 +315,15 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         if both:
             raise ValueError(f"search.space.{both[0]}: also fixed under train; keep it in one place")
     evaluation = parse_evaluation(data.get("evaluation", {}) or {})
-    spec = SweepSpec(grid=grid, train=train, search=search, evaluation=evaluation)
+    beat = parse_beat(data["beat"] if data["beat"] is not None else {}) if "beat" in data else None
+    if beat is None and search is not None and search.metric in BEAT_OBJECTIVES:
+        beat = Beat()
+    if beat is not None:
+        for name in BEAT_FIXED:
+            if name in train or name in grid or (search is not None and name in search.space):
+                raise ValueError(f"{name}: set by the beat section (checkpoints every beat.checkpoint_every, "
+                                 "no evaluation during training); remove it from the spec")
+    spec = SweepSpec(grid=grid, train=train, search=search, evaluation=evaluation, beat=beat)
     for trial in grid_trials(spec) if search is None else [TrialSpec(0, "probe", dict(train), {})]:
         check_train_config(trial.train, f"trial {trial.trial_id}")
     return spec
@@ -298,9 +342,12 @@ def check_train_config(values: dict[str, Any], where: str) -> TrainConfig:
     return cfg
 
 
-def train_config(values: dict[str, Any], out: str) -> TrainConfig:
-    """A trial's TrainConfig: quiet, no progress bar, one torch thread unless the spec says otherwise."""
+def train_config(values: dict[str, Any], out: str, beat: Beat | None = None) -> TrainConfig:
+    """A trial's TrainConfig: quiet, no progress bar, one torch thread unless the spec says otherwise;
+    with ``beat``, checkpoints every ``beat.checkpoint_every`` steps and no evaluation during training."""
     base = dict(verbose=0, progress_bar=False, torch_threads=1)
+    if beat is not None:
+        base.update(checkpoint_freq=beat.checkpoint_every, eval_freq=0)
     base.update({k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
     return TrainConfig(**base, out=out)
 
@@ -330,4 +377,6 @@ def spec_from_json(data: dict[str, Any]) -> SweepSpec:
         s = data["search"]
         data["search"] = {"space": s["space"], "num_samples": s["num_samples"], "metric": s["metric"],
                           "mode": s["mode"], "seed": s["seed"]}
+    if data.get("beat") is None:
+        data.pop("beat", None)
     return parse_spec(data)

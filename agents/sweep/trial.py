@@ -12,6 +12,14 @@ looked at and is replaced when the trial is run again.
 | ``train/`` | the ``quadhover train`` run (model.zip, vecnormalize.pkl, config.json, summary.json, ...) |
 | ``scorecard.csv``, ``scorecard.json`` | one row per evaluation episode and scenario (agents.evaluate) |
 | ``result.json`` | objective values, wall times, the Ray node (id, IP) and process that ran it |
+| ``beat.json`` | with a ``beat`` section: every scored checkpoint (steps, wall time, score) and the reference's score |
+
+With a ``beat`` section the training is watched by :func:`agents.time_to_beat.watch_training`: its
+checkpoints are scored on the gust as they appear (the trainer suspended meanwhile), the trainer is
+stopped at the first that beats the reference, and that checkpoint is the model the standard
+evaluation scores (the final model if none beats). ``result.json`` then also holds ``beat``
+(bool), ``steps_to_beat`` and ``time_to_beat_s`` (censored at twice the budget / the training time
+when it does not beat: see :data:`~agents.sweep.spec.BEAT_OBJECTIVES`).
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_write_json, atomic_write_text
-from .spec import CRASH_FRACTION, Evaluation, train_config
+from .spec import CRASH_FRACTION, Evaluation, parse_beat, train_config
 
 
 def trial_dir(sweep_dir: Path, trial_id: str) -> Path:
@@ -139,11 +147,15 @@ def _die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def _train_command(cfg) -> tuple[list[str], dict[str, str]]:
+    return ([sys.executable, "-m", "agents.cli", "train", *train_argv(cfg)],
+            dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1"))
+
+
 def train_cli(cfg, log: Path) -> None:
     """Run ``quadhover train`` in a child process (its own main thread, so Ctrl-C handling and numba work
     as on the command line); RuntimeError with the last lines of its log if it fails."""
-    cmd = [sys.executable, "-m", "agents.cli", "train", *train_argv(cfg)]
-    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    cmd, env = _train_command(cfg)
     with open(log, "w") as f:
         code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT, env=env, preexec_fn=_die_with_parent)
     if code != 0:
@@ -179,17 +191,26 @@ def _run(trial: dict[str, Any], sweep_dir: Path, trial_id: str, work: Path) -> d
     work.mkdir(parents=True)
     error_file(sweep_dir, trial_id).unlink(missing_ok=True)
     evaluation = parse_evaluation(trial["evaluation"])
-    cfg = train_config(trial["train"], out=str(work / "train"))
+    beat = parse_beat(trial["beat"]) if trial.get("beat") is not None else None
+    cfg = train_config(trial["train"], out=str(work / "train"), beat=beat)
     atomic_write_json(work / "trial.json", dict(trial_id=trial_id, varying=trial["varying"],
-                                                train=to_json_dict(cfg), evaluation=trial["evaluation"]))
-    train_cli(cfg, work / "train.log")
+                                                train=to_json_dict(cfg), evaluation=trial["evaluation"],
+                                                beat=trial.get("beat")))
+    extra: dict[str, Any] = {}
+    model = work / "train" / "model.zip"
+    if beat is None:
+        train_cli(cfg, work / "train.log")
+    else:
+        model, extra = train_to_beat(cfg, beat, work)
     train_wall = time.perf_counter() - t0
-    rows = evaluate_model(work / "train" / "model.zip", evaluation, {"trial_id": trial_id})
+    if beat is not None and not extra["beat"]:
+        extra.update(steps_to_beat=2 * cfg.timesteps, time_to_beat_s=round(2 * train_wall, 2))
+    rows = evaluate_model(model, evaluation, {"trial_id": trial_id})
     from ..evaluate import rows_to_csv
 
     atomic_write_text(work / "scorecard.csv", rows_to_csv(rows))
     atomic_write_json(work / "scorecard.json", rows)
-    result = dict(trial_id=trial_id, varying=trial["varying"], **objectives(rows, evaluation.metrics),
+    result = dict(trial_id=trial_id, varying=trial["varying"], **objectives(rows, evaluation.metrics), **extra,
                   train_wall_time_s=round(train_wall, 2), wall_time_s=round(time.perf_counter() - t0, 2),
                   node=node_info())
     atomic_write_json(work / "result.json", result)
@@ -199,3 +220,30 @@ def _run(trial: dict[str, Any], sweep_dir: Path, trial_id: str, work: Path) -> d
     else:
         os.replace(work, final)
     return result
+
+
+def train_to_beat(cfg, beat, work: Path) -> tuple[Path, dict[str, Any]]:
+    """Train ``cfg`` watched by :func:`agents.time_to_beat.watch_training`; (model to evaluate, beat fields).
+
+    The fields are ``beat`` and, if it beat, ``steps_to_beat`` and ``time_to_beat_s``; ``beat.json``
+    records every scored checkpoint. RuntimeError if the trainer failed (not killed at a beat).
+    """
+    import signal
+
+    from ..time_to_beat import reference_score, watch_training
+
+    ref = reference_score(beat.reference)
+    cmd, env = _train_command(cfg)
+    run = watch_training(cmd, work / "train" / "checkpoints", ref, seed=cfg.seed, env=env, log=lambda *_: None,
+                         stderr_path=work / "train.log", preexec_fn=_die_with_parent)
+    first = run.first_beat
+    if run.returncode != 0 and not (first is not None and run.returncode == -signal.SIGKILL):
+        tail = " | ".join(run.stderr.strip().splitlines()[-3:])
+        raise RuntimeError(f"quadhover train exited with code {run.returncode}: {tail}")
+    atomic_write_json(work / "beat.json", dict(reference=beat.reference, reference_score=ref,
+                                               checkpoint_every=beat.checkpoint_every,
+                                               checkpoints=[dataclasses.asdict(c) for c in run.checkpoints]))
+    fields: dict[str, Any] = dict(beat_reference=beat.reference, beat=first is not None)
+    if first is None:
+        return work / "train" / "model.zip", fields
+    return Path(first.path), dict(fields, steps_to_beat=first.steps, time_to_beat_s=round(first.wall, 2))
