@@ -113,6 +113,10 @@ def env_options(vehicle: str, randomize: str = "none", action_history: int = 0,
     return opts
 
 
+TRAIN_LEGACY = {"frame_skip": 1, "deterministic_action": "mean"}
+"""What a run whose ``config.json`` lacks these fields (written before they existed) was trained with."""
+
+
 def split_evenly(n: int, k: int) -> list[int]:
     """n items into k groups as evenly as possible, the first groups taking the remainder."""
     return [n // k + (1 if i < n % k else 0) for i in range(k)]
@@ -158,6 +162,17 @@ class TrainConfig:
     episodes mean more resets, so more take-offs and airborne starts per sample; a cut episode is
     a time-out (truncated, its value bootstrapped), not a failure. Evaluation and the scorecard
     always fly the full scenario. Training only."""
+    frame_skip: int = 1
+    """Control periods (10 ms each) the policy holds each action for: it acts at 100 / frame_skip Hz
+    (the env's frame_skip; the physics still runs at 100 Hz). Each training sample then covers
+    frame_skip periods, so --timesteps, --n-steps, --checkpoint-freq and --eval-freq count policy steps
+    of frame_skip periods. Evaluation and the scorecard fly the 100 Hz env with the policy holding its
+    action (the same flight); the model's frame_skip is read from its config.json."""
+    deterministic_action: str = field(default="thrust_mean", metadata={"choices": ("thrust_mean", "mean")})
+    """PPO's action when flown deterministically (evaluation, scorecards): thrust_mean, the action with
+    the stochastic policy's expected squared rotor speed, hence its mean thrust and torques
+    (agents/thrust_mean.py), or mean, SB3's mean action, which under-thrusts (a PPO trained with
+    exploration noise held 0.12 m below the target with it). The stochastic training is the same."""
     out: str = ""
     """Output directory, created if missing; one that holds another run is refused (see --overwrite).
     Default runs/<algo>_<scenario>_s<seed>, or a fresh runs/<...>-2, -3, ... if that one is taken (printed)."""

@@ -23,16 +23,21 @@ from .atomic import atomic_write, atomic_write_text
 
 _LIBRARIES = ("numpy", "torch", "stable_baselines3", "gymnasium", "numba", "scipy")
 _COMMAND_FIELDS = ("algo", "scenario", "vehicle", "randomize", "action_history", "action_rate_penalty", "effort_penalty",
-                   "learning_rate", "timesteps", "seed", "out")
+                   "frame_skip", "deterministic_action", "learning_rate", "timesteps", "seed", "out")
 _DEFAULTS = {"vehicle": "ideal", "randomize": "none", "action_history": 0, "action_rate_penalty": 0.0,
              "effort_penalty": 0.05, "learning_rate": 3e-4}
 
 
 def train_command(config: dict) -> str:
-    """The ``quadhover train`` command line of a run's ``config.json`` (options at their default omitted)."""
+    """The ``quadhover train`` command line of a run's ``config.json`` (options at their default omitted;
+    a field the config lacks took its value of the time, :data:`~agents.config.TRAIN_LEGACY`)."""
+    from .config import TRAIN_LEGACY, TrainConfig
+
     parts = ["quadhover train"]
     for key in _COMMAND_FIELDS:
-        value = config.get(key)
+        value = config.get(key, TRAIN_LEGACY.get(key))
+        if key in TRAIN_LEGACY and value == getattr(TrainConfig, key):
+            continue
         if value is None or (key in _DEFAULTS and value == _DEFAULTS[key]):  # absent from older runs: the default
             continue
         parts.append(f"--{key.replace('_', '-')} {value}")

@@ -50,7 +50,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from .config import TrainConfig, env_options, field_docs, parse_scenarios, to_json_dict
+from .config import TRAIN_LEGACY, TrainConfig, env_options, field_docs, parse_scenarios, to_json_dict
 from .errors import UserError
 
 
@@ -115,7 +115,7 @@ def read_run_config(resume: str | Path) -> tuple[Path, TrainConfig]:
         if not isinstance(data, dict) or data.get("config") != "TrainConfig":
             raise ValueError("not a TrainConfig (no \"config\": \"TrainConfig\")")
         known = {f.name for f in dataclasses.fields(TrainConfig)}
-        base = from_json_dict(TrainConfig, {k: v for k, v in data.items() if k in known})
+        base = from_json_dict(TrainConfig, {**TRAIN_LEGACY, **{k: v for k, v in data.items() if k in known}})
     except (OSError, ValueError, TypeError) as e:
         raise UserError(f"--resume: cannot read {config_file}: {' '.join(str(e).split())}") from None
     validate(dataclasses.replace(base, resume="", overwrite=False), source=str(config_file))
@@ -203,11 +203,11 @@ def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return dict(net_arch=dict(pi=net, qf=net), activation_fn=act, log_std_init=cfg.log_std_init)
 
 
-def train_episode_steps(seconds: float) -> int:
-    """``--train-episode-s`` in control steps (10 ms each), at least 1."""
+def train_episode_steps(seconds: float, frame_skip: int = 1) -> int:
+    """``--train-episode-s`` in policy steps (``frame_skip`` control periods of 10 ms each), at least 1."""
     from quadhover_env.scenarios import DT
 
-    return max(int(round(seconds / DT)), 1)
+    return max(int(round(seconds / (DT * frame_skip))), 1)
 
 
 def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | None):
@@ -218,7 +218,10 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
     opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
-    train_opts = dict(opts, max_episode_steps=train_episode_steps(cfg.train_episode_s)) if cfg.train_episode_s else opts
+    if cfg.frame_skip != 1:  # training (and its evaluations) at the policy's rate; the scorecard holds the action
+        opts["frame_skip"] = cfg.frame_skip
+    train_opts = dict(opts, max_episode_steps=train_episode_steps(cfg.train_episode_s, cfg.frame_skip)) \
+        if cfg.train_episode_s else opts
     train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **train_opts), str(monitor_file),
                                info_keywords=("termination",))
     if vn_path is None:
@@ -335,7 +338,10 @@ def _train(cfg: TrainConfig, out: Path, resume: tuple[Path, Path] | None) -> int
 
     if resume is None:
         train_env, eval_env, eval_adapter = make_envs(cfg, out, 0, None)
-        model = algo_cls("MlpPolicy", train_env, seed=cfg.seed, device=cfg.device, verbose=0,
+        from .thrust_mean import policy_class
+
+        policy = policy_class(cfg.deterministic_action) if cfg.algo == "ppo" else "MlpPolicy"
+        model = algo_cls(policy, train_env, seed=cfg.seed, device=cfg.device, verbose=0,
                          policy_kwargs=policy_kwargs(cfg), **algo_kwargs(cfg))
     else:
         model_path, vn_path = resume

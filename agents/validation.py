@@ -174,6 +174,8 @@ TRAIN_RULES: dict[str, Rule] = {
     "action_rate_penalty": number(0),
     "effort_penalty": number(0),
     "train_episode_s": number(0),
+    "frame_skip": integer(1, 100),
+    "deterministic_action": choice("thrust_mean", "mean"),
     "out": OUT,
     "resume": text,
     "overwrite": flag,

@@ -92,7 +92,7 @@ class QuadHoverEnv(gym.Env):
     > 20 rad/s), ``"non_finite"`` (the state holds a NaN or an infinity, e.g. parameters that
     overflow; checked first; the observation's NaN entries then read 0, so it stays in the
     observation space). ``truncated`` when the scenario's duration is reached: exactly duration /
-    0.01 s steps (2000 for ``hover``), applied by the ``TimeLimit`` that ``gym.make`` returns;
+    0.01 s steps (2000 for ``hover``; divided by ``frame_skip``, rounded up), applied by the ``TimeLimit`` that ``gym.make`` returns;
     ``gym.make(..., max_episode_steps=K)`` sets K steps instead, longer or shorter.
 
     ## Arguments
@@ -121,6 +121,11 @@ class QuadHoverEnv(gym.Env):
       an altitude and attitude strip; see docs/rendering.md) or ``"human"`` (a window; warns once if
       there is no display).
     * ``substeps``: RK4 sub-steps per 10 ms control step (an int in [1, 1000]).
+    * ``frame_skip``: control periods per step (an int in [1, 100], default 1): the action is held for
+      ``frame_skip`` x 10 ms, the reward is the mean of those periods' rewards, and an episode that
+      ends in one of them stops there. The time limit becomes duration / (0.01 s x ``frame_skip``)
+      steps, rounded up, and ``metadata["render_fps"]`` 100 / ``frame_skip`` (videos stay real time).
+      The physics is unchanged: k steps of the default env under one held action fly the same.
 
     ``info`` holds ``time`` (s), ``wind`` (m/s, world frame), ``wind_model`` (its name),
     ``rotor_speeds`` (the actual, lagged rotor speeds, rad/s), ``altitude`` (the true altitude, m)
@@ -147,13 +152,17 @@ class QuadHoverEnv(gym.Env):
         action_rate_penalty: float | None = None,
         effort_penalty: float | None = None,
         reward_weights: dict[str, float] | RewardWeights | None = None,
+        frame_skip: int = 1,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.scenario = get_scenario(scenario)
         self.sim = HoverSimulator(1, self.scenario, vehicle, substeps, randomize, action_history, params,
                                   action_rate_penalty=action_rate_penalty, effort_penalty=effort_penalty,
-                                  reward_weights=reward_weights)
+                                  reward_weights=reward_weights, frame_skip=frame_skip)
+        self.frame_skip = self.sim.frame_skip
+        if self.frame_skip != 1:  # one frame per step: a video of it plays in real time
+            self.metadata = {**self.metadata, "render_fps": 1.0 / (DT * self.frame_skip)}
         self.reward_weights = self.sim.reward_weights
         self.vehicle = self.sim.vehicle
         self.params = self.sim.params
@@ -230,7 +239,7 @@ def make_env(scenario: str | Scenario = "hover", **kwargs) -> gym.Env:
     env = QuadHoverEnv(scenario=scenario, **kwargs)
     if requested == -1:
         return env
-    limit = env.scenario.max_episode_steps if requested is None else requested
+    limit = int(env.sim.max_episode_steps[0]) if requested is None else requested
     return gym.wrappers.TimeLimit(env, max_episode_steps=limit)
 
 

@@ -222,14 +222,16 @@ def _measure_row(i, obs, sensor, bias, key, counter, noise):
 
 @_jit
 def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
+                steps, delay, line, command, sensing, sensor, bias, keys, last, weights, active):
     """Every stage for one vehicle before the next (its data stays in L1; a pass per stage over
-    4096 vehicles re-reads ~2 MB each time)."""
+    4096 vehicles re-reads ~2 MB each time). Vehicles with ``active[i]`` False are left untouched."""
     h = dt / substeps
     k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
     noise = np.empty(12)
     w_change = weights[RW.ACTION_RATE]
     for i in range(lo, hi):
+        if not active[i]:
+            continue
         effort, change = _command_row(i, action, prm, hover_action, steps, delay, line, command, last,
                                       w_change != 0.0)
         impact = _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp)
@@ -251,7 +253,7 @@ def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_ac
 
 @numba.njit(cache=True, error_model="numpy")
 def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-         steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
+         steps, delay, line, command, sensing, sensor, bias, keys, last, weights, active):
     """One control step for N vehicles (the stages of the module docstring), in place.
 
     Inputs: ``action`` (N, 4) finite (checked by the caller), ``wind`` (N, 3), ``target`` (N, 3),
@@ -259,13 +261,14 @@ def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew,
     ``delay`` (N,) int, ``sensing`` (N,) bool (sensor model on), ``sensor`` (N, 4) noise stds by
     :class:`~quadhover_env.vehicle.SN`, ``bias`` (N, 12), ``keys`` (N,) uint64 noise keys,
     ``last`` (N, 4) the previous clipped actions (updated in place; only if the ``action_rate``
-    weight is not 0), ``weights`` the reward weights (:meth:`~quadhover_env.reward.RewardWeights.as_array`).
+    weight is not 0), ``weights`` the reward weights (:meth:`~quadhover_env.reward.RewardWeights.as_array`),
+    ``active`` (N,) bool: the vehicles to step (the others, and all their arrays, are left as they are).
     State, written in place: ``state`` (N, 12), ``motor`` (N, 4) actual rotor speeds, ``line``
     (N, L, 4) delay lines. Outputs: ``obs`` (N, 12) float32 (measured), ``rew`` (N,) (from the true
     state), ``code`` (N,) int, ``command`` (N, 4) the commands that reached the motors.
     """
     _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
-                motor, steps, delay, line, command, sensing, sensor, bias, keys, last, weights)
+                motor, steps, delay, line, command, sensing, sensor, bias, keys, last, weights, active)
 
 
 PARALLEL_MIN_ENVS = 1024
@@ -274,13 +277,13 @@ PARALLEL_MIN_ENVS = 1024
 
 @numba.njit(cache=True, error_model="numpy", parallel=True)
 def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
-                  steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
+                  steps, delay, line, command, sensing, sensor, bias, keys, last, weights, active):
     """:func:`step` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
     n = state.shape[0]
     for c in numba.prange(chunks):
         _step_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
                     hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys,
-                    last, weights)
+                    last, weights, active)
 
 
 def parallel_chunks(num_envs: int, num_threads: int | None) -> int:

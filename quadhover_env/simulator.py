@@ -45,6 +45,14 @@ MAX_ACTION_HISTORY = 100
 MAX_SUBSTEPS = 1000
 """Largest ``substeps`` (a 10 us RK4 step)."""
 
+MAX_FRAME_SKIP = 100
+"""Largest ``frame_skip`` (an action held for 1 s)."""
+
+
+def check_frame_skip(k) -> int:
+    """``frame_skip`` must be an int in [1, MAX_FRAME_SKIP]."""
+    return check_int("frame_skip", k, 1, MAX_FRAME_SKIP, "the 10 ms control periods each action is held for")
+
 
 def check_action_history(k) -> int:
     """``action_history`` must be an int in [0, MAX_ACTION_HISTORY]."""
@@ -88,8 +96,10 @@ class HoverSimulator:
                  substeps: int = SUBSTEPS, randomize: Randomization | str | dict | None = None,
                  action_history: int = 0, params: QuadParams | None = None, num_threads: int | None = None,
                  action_rate_penalty: float | None = None, effort_penalty: float | None = None,
-                 reward_weights: dict[str, float] | RewardWeights | None = None):
+                 reward_weights: dict[str, float] | RewardWeights | None = None, frame_skip: int = 1):
         self.num_envs = n = check_int("num_envs", num_envs, 1, meaning="the number of copies")
+        self.frame_skip = check_frame_skip(frame_skip)
+        """Control periods (10 ms each) per :meth:`step`, the action held over them (1: one period)."""
         substeps = check_int("substeps", substeps, 1, MAX_SUBSTEPS, "RK4 sub-steps per 10 ms control step")
         self.scenarios = scenarios = per_copy_scenarios(scenario, n)
         """Each copy's scenario."""
@@ -151,8 +161,10 @@ class HoverSimulator:
         """(N,) whether each copy's episodes start in the air (hovering) rather than on the ground."""
         self.wind_models = np.array([s.wind.name for s in scenarios])
         """(N,) str: the name of each copy's wind model."""
-        self.max_episode_steps = np.array([s.max_episode_steps for s in scenarios], dtype=np.int64)
-        """(N,) each copy's scenario's time limit, steps (duration / 0.01 s)."""
+        periods = np.array([s.max_episode_steps for s in scenarios], dtype=np.int64)
+        self.max_episode_steps = -(-periods // self.frame_skip)
+        """(N,) each copy's scenario's time limit in steps: duration / 0.01 s control periods, divided by
+        ``frame_skip`` and rounded up."""
         self.steps = np.zeros(n, dtype=np.int64)
         self.wind = np.zeros((n, 3))
         self.rotor_speeds = np.zeros((n, 4))
@@ -162,7 +174,13 @@ class HoverSimulator:
         self.obs = np.zeros((n, N_OBS), dtype=np.float32)
         """The measured observation (N, 12) (the true one for a vehicle without sensor noise)."""
         self.reward = np.zeros(n)
+        """(N,) the reward of the last step: the mean of its control periods' rewards."""
         self.code = np.zeros(n, dtype=np.int64)
+        """(N,) the episode-end code of the last step (0: flying on)."""
+        self._active = np.ones(n, dtype=bool)  # the copies the kernel steps in this control period
+        self._reward_sum = np.zeros(n)
+        self._periods = np.zeros(n, dtype=np.int64)
+        self._code = np.zeros(n, dtype=np.int64)
         if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer))
                                         or num_threads < 1):
             raise ValueError(f"num_threads must be an int >= 1 (or None: numba's thread count), got {num_threads!r}")
@@ -276,7 +294,35 @@ class HoverSimulator:
                                 self.keys)
 
     def step(self, action: np.ndarray) -> None:
-        """Advance every vehicle by one control step; results land in ``obs``, ``reward``, ``code``."""
+        """Advance every vehicle by ``frame_skip`` control periods under ``action`` (held), or until its
+        episode ends in one of them; results land in ``obs``, ``reward`` (the mean over the periods
+        flown), ``code``."""
+        active = self._active
+        active[:] = True
+        if self.frame_skip == 1:
+            self._period(action, active)
+        else:
+            total, flown, code = self._reward_sum, self._periods, self._code
+            total[:] = 0.0
+            flown[:] = 0
+            code[:] = 0
+            for _ in range(self.frame_skip):
+                self._period(action, active)
+                total[active] += self.reward[active]
+                flown += active
+                ended = active & (self.code != 0)
+                code[ended] = self.code[ended]
+                active &= ~ended
+                if not active.any():
+                    break
+            self.reward[:] = total / flown
+            self.code[:] = code
+        if self.action_history:
+            self.history[:, 1:] = self.history[:, :-1]
+            self.history[:, 0] = np.clip(action, -1.0, 1.0)
+
+    def _period(self, action: np.ndarray, active: np.ndarray) -> None:
+        """One control period of the ``active`` vehicles (one kernel call); the others are left as they are."""
         if not self.mixed:
             self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
         else:
@@ -285,15 +331,12 @@ class HoverSimulator:
         args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
                 self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-                self._last_action, self._weights)
+                self._last_action, self._weights, active)
         if self.chunks > 1:
             kernel.step_parallel(self.chunks, *args)
         else:
             kernel.step(*args)
-        if self.action_history:
-            self.history[:, 1:] = self.history[:, :-1]
-            self.history[:, 0] = np.clip(action, -1.0, 1.0)
-        self.steps += 1
+        self.steps += active
 
 
 def check_action(action, num_envs: int | None) -> np.ndarray:

@@ -36,13 +36,15 @@ class QuadHoverVectorEnv(VectorEnv):
             N of them, one per copy (a mix: each copy has its scenario's start, target, wind and time limit).
         params: :class:`~quadhover_env.params.QuadParams`.
         max_episode_steps: time limit in steps, for every copy; default each copy's scenario's duration /
-            0.01 s. The attribute is an int, or an (N,) int array if the copies' limits differ (it may be
+            (0.01 s x ``frame_skip``), rounded up. The attribute is an int, or an (N,) int array if the copies' limits differ (it may be
             set to either).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an episode
             ends returns the reset observation with reward 0) or ``AutoresetMode.SAME_STEP`` (the
             finished copy is reset at once; its last observation and info are in
             ``info["final_obs"]`` and ``info["final_info"]``, masked by ``info["_final_obs"]``).
         substeps: RK4 sub-steps per control step.
+        frame_skip: control periods (10 ms each) per step, the action held over them; the reward is
+            the mean of their rewards, and a copy whose episode ends in one stops there (as the single env).
         vehicle, randomize, action_history: as for the single env (:class:`~quadhover_env.env.QuadHoverEnv`);
             with ``randomize`` every copy draws its own vehicle at each of its resets. ``vehicle`` may
             also be a list of N vehicles, one per copy: many different vehicles in one kernel call.
@@ -83,6 +85,7 @@ class QuadHoverVectorEnv(VectorEnv):
         action_rate_penalty: float | None = None,
         effort_penalty: float | None = None,
         reward_weights: dict[str, float] | RewardWeights | None = None,
+        frame_skip: int = 1,
     ):
         if render_mode is not None:
             raise ValueError(f"QuadHoverVectorEnv does not render (got render_mode={render_mode!r}); render a single env")
@@ -94,7 +97,8 @@ class QuadHoverVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
         self.sim = HoverSimulator(num_envs, scenario, vehicle, substeps, randomize, action_history, params,
-                                   num_threads, action_rate_penalty, effort_penalty, reward_weights)
+                                   num_threads, action_rate_penalty, effort_penalty, reward_weights, frame_skip)
+        self.frame_skip = self.sim.frame_skip
         self.scenarios = self.sim.scenarios
         """Each copy's scenario."""
         self.scenario = self.sim.scenario
@@ -146,7 +150,8 @@ class QuadHoverVectorEnv(VectorEnv):
             reward[pending] = 0.0
             code[pending] = 0
         terminated = code != 0
-        truncated = sim.steps >= self.max_episode_steps  # as gymnasium's TimeLimit: also on a crash at the limit
+        # the time limit in steps of frame_skip control periods; as gymnasium's TimeLimit: also on a crash at the limit
+        truncated = sim.steps >= self.max_episode_steps * sim.frame_skip
         done = terminated | truncated
         obs = sim.observation()
         final = None
