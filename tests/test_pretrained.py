@@ -23,6 +23,12 @@ def test_shipped_files_are_small_and_have_provenance():
         assert hashlib.sha256((PRETRAINED_DIR / name).read_bytes()).hexdigest() == digest, name
     assert set(prov["sha256"]) <= {p.name for p in PRETRAINED_DIR.iterdir()}
     assert f"--seed {prov['seed']}" in prov["command"] and f"--out {prov['config']['out']}" in prov["command"]
+    from agents.provenance import train_command
+
+    for path in (PRETRAINED_DIR / "PROVENANCE.json", PRETRAINED_DIR / "robust" / "PROVENANCE.json"):
+        shipped = json.loads(path.read_text())  # the command repeats the run under today's defaults
+        assert shipped["command"] == train_command(shipped["config"]), path
+        assert "--deterministic-action mean" in shipped["command"] and "--frame-skip" not in shipped["command"]
     from stable_baselines3 import PPO
 
     assert PPO.load(PRETRAINED_MODEL, device="cpu").num_timesteps == prov["timesteps"]
