@@ -67,6 +67,8 @@ class Checkpoint:
     score: dict[str, float]
     beats: bool
     path: str = ""
+    periods: int = 0
+    """10 ms control periods of training experience: ``steps`` x the run's frame_skip."""
 
 
 @dataclass
@@ -80,6 +82,8 @@ class BeatRun:
     load_end: float = 0.0
     returncode: int | None = None
     stderr: str = ""
+    frame_skip: int = 1
+    """The run's frame_skip (from its config.json): each policy step is that many 10 ms periods."""
 
     @property
     def first_beat(self) -> Checkpoint | None:
@@ -148,12 +152,14 @@ def watch_training(command: Sequence[str], checkpoint_dir: Path, ref: dict[str, 
             if running:
                 proc.send_signal(signal.SIGSTOP)
             try:
+                if not result.checkpoints:
+                    result.frame_skip = _frame_skip(checkpoint_dir.parent / "config.json")
                 for steps, path in new:
                     seen.add(steps)
                     mtime = path.stat().st_mtime
                     wall = mtime - t0 - sum(b - a for a, b in suspended if b <= mtime)
                     s = score(path)
-                    c = Checkpoint(steps, wall, mtime - t0, s, beats(s, ref), str(path))
+                    c = Checkpoint(steps, wall, mtime - t0, s, beats(s, ref), str(path), steps * result.frame_skip)
                     result.checkpoints.append(c)
                     log(f"  seed {seed}: {steps:>8,} steps {wall:6.1f} s  crashes {s['crashes']} "
                         f"peak {s['peak']:.3f} IAE {s['iae']:.3f}{'  BEATS' if c.beats else ''}")
@@ -176,6 +182,16 @@ def watch_training(command: Sequence[str], checkpoint_dir: Path, ref: dict[str, 
     if proc.returncode not in (0, -signal.SIGKILL):
         log(f"  seed {seed}: quadhover train exited {proc.returncode}: {result.stderr[-2000:]}")
     return result
+
+
+def _frame_skip(config: Path) -> int:
+    """The frame_skip of the run whose config.json is ``config`` (1 if it has none)."""
+    import json
+
+    try:
+        return int(json.loads(config.read_text()).get("frame_skip", 1))
+    except (OSError, ValueError, TypeError, AttributeError):
+        return 1
 
 
 def _temp_binary():

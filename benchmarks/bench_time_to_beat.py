@@ -97,13 +97,14 @@ def summarize(results: list[SeedResult], timesteps: int) -> dict:
 
 def print_table(results: list[SeedResult], ref: dict[str, float], timesteps: int) -> None:
     print(f"fuzzy (paper) on gust: peak deviation {ref['peak']:.3f} m, IAE {ref['iae']:.3f} m.s")
-    print("| seed | steps to beat | s to beat | env-steps/s | start-up, s | load avg (start, end) |")
-    print("|---:|---:|---:|---:|---:|---:|")
+    print("| seed | steps to beat | 10 ms periods | s to beat | steps/s | start-up, s | load avg (start, end) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
     for r in results:
         b = r.first_beat
         st = f"{b.steps:,}" if b else f"> {timesteps:,}"
+        pe = f"{b.periods:,}" if b else f"> {timesteps * r.frame_skip:,}"
         wt = f"{b.wall:.1f}" if b else "never"
-        print(f"| {r.seed} | {st} | {wt} | {r.throughput:,.0f} | {r.startup:.1f} | "
+        print(f"| {r.seed} | {st} | {pe} | {wt} | {r.throughput:,.0f} | {r.startup:.1f} | "
               f"{r.load_start:.1f}, {r.load_end:.1f} |")
     s = summarize(results, timesteps)
     print(f"median {s['median_s']:.1f} s ({s['median_steps']:,.0f} steps), max {s['max_s']:.1f} s "

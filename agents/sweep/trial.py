@@ -246,4 +246,5 @@ def train_to_beat(cfg, beat, work: Path) -> tuple[Path, dict[str, Any]]:
     fields: dict[str, Any] = dict(beat_reference=beat.reference, beat=first is not None)
     if first is None:
         return work / "train" / "model.zip", fields
-    return Path(first.path), dict(fields, steps_to_beat=first.steps, time_to_beat_s=round(first.wall, 2))
+    return Path(first.path), dict(fields, steps_to_beat=first.steps, periods_to_beat=first.periods,
+                                  time_to_beat_s=round(first.wall, 2))
