@@ -290,6 +290,41 @@ def test_optuna_search_samples_within_the_space(tmp_path, ray_session):
 
 
 @needs_ray
+def test_search_on_steps_to_beat_hands_beat_to_the_trials(tmp_path, ray_session):
+    """A steps_to_beat search: every trial gets the implied beat section, Optuna ranks its steps, and
+    sweep.md and time_to_beat.csv carry them."""
+    from agents.atomic import atomic_write_json
+    from agents.sweep import SweepConfig, run
+    from agents.sweep.trial import trial_dir
+
+    def analytic(trial):  # runs in a Ray worker: it reports the beat section it got through result.json
+        lr = trial["train"]["learning_rate"]
+        steps = int(1e5 * (1 + abs(np.log10(lr) + 3.5)))
+        rows = [dict(trial_id=trial["trial_id"], scenario="tilted", seed=s, iae=1.0, crashed=0.0) for s in (0, 1)]
+        d = trial_dir(trial["sweep_dir"], trial["trial_id"])
+        result = dict(trial_id=trial["trial_id"], varying=trial["varying"], beat=True, steps_to_beat=steps,
+                      time_to_beat_s=steps / 1e4, beat_reference=trial["beat"]["reference"],
+                      checkpoint_every=trial["beat"]["checkpoint_every"], iae=1.0)
+        atomic_write_json(d / "scorecard.json", rows)
+        atomic_write_json(d / "result.json", result)
+        return result
+
+    path = tmp_path / "search.json"
+    train = {k: v for k, v in TINY_TRAIN.items() if k not in ("checkpoint_freq", "eval_freq")}  # the beat's own
+    path.write_text(json.dumps(dict(train=train, evaluation=TINY_EVAL,
+        search=dict(num_samples=2, metric="steps_to_beat", mode="min", seed=0,
+                    space={"learning_rate": {"loguniform": [1e-5, 1e-2]}}))))
+    out = tmp_path / "sw"
+    assert run(SweepConfig(spec=str(path), out=str(out), bootstrap=50), trial_fn=analytic) == 0
+    trials = json.loads((out / "aggregate.json").read_text())["trials"]
+    assert [(t["beat_reference"], t["checkpoint_every"]) for t in trials] == [("fuzzy", 10_000)] * 2
+    report = (out / "sweep.md").read_text()
+    assert "## Time to beat fuzzy on the gust scorecard" in report
+    rows = (out / "time_to_beat.csv").read_text().splitlines()
+    assert rows[0].startswith("trial_id,policy,beat,steps_to_beat") and len(rows) == 3
+
+
+@needs_ray
 def test_two_node_cluster_runs_trials_on_both_nodes(tmp_path):
     """A head and a worker node of 1 CPU each on localhost: the two 1-CPU trials land one per node."""
     import ray
