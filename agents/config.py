@@ -162,12 +162,14 @@ class TrainConfig:
     episodes mean more resets, so more take-offs and airborne starts per sample; a cut episode is
     a time-out (truncated, its value bootstrapped), not a failure. Evaluation and the scorecard
     always fly the full scenario. Training only."""
-    frame_skip: int = 1
+    frame_skip: int = 2
     """Control periods (10 ms each) the policy holds each action for: it acts at 100 / frame_skip Hz
     (the env's frame_skip; the physics still runs at 100 Hz). Each training sample then covers
     frame_skip periods, so --timesteps, --n-steps, --checkpoint-freq and --eval-freq count policy steps
     of frame_skip periods. Evaluation and the scorecard fly the 100 Hz env with the policy holding its
-    action (the same flight); the model's frame_skip is read from its config.json."""
+    action (the same flight); the model's frame_skip is read from its config.json. 2 (50 Hz) beat the
+    fuzzy controller on the gust in 270-380 k periods on 7 of 8 seeds, against 200-660 k (3 of 5 seeds
+    by 500 k) at 1; 3 and 4 learned slower (docs/time_to_beat.md)."""
     deterministic_action: str = field(default="thrust_mean", metadata={"choices": ("thrust_mean", "mean")})
     """PPO's action when flown deterministically (evaluation, scorecards): thrust_mean, the action with
     the stochastic policy's expected squared rotor speed, hence its mean thrust and torques

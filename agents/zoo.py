@@ -131,7 +131,25 @@ def load_zoo_policy(run: Path, algo: str, checkpoint: int | None = None, untrain
                         f"the final model, {env_id}/vecnormalize.pkl): score the final model")
     else:
         normalizer = _IdentityNormalizer()  # trained without normalize
-    return NormalizedSB3Policy(model, normalizer, name=f"{algo}:{model_path.name}")
+    env_kwargs = _run_env_kwargs(run, env_id)
+    history = int(env_kwargs.get("action_history", 0))
+    return NormalizedSB3Policy(model, normalizer, name=f"{algo}:{model_path.name}",
+                               env_kwargs={"action_history": history} if history else {},
+                               frame_skip=int(env_kwargs.get("frame_skip", 1)))
+
+
+def _run_env_kwargs(run: Path, env_id: str) -> dict:
+    """The env keywords the run was trained with: ``--env-kwargs`` (``args.yml``) if given, else the
+    hyperparameter file's ``env_kwargs`` (``config.yml``). Of these, the policy is flown with its
+    observation layout (``action_history``) and holds its action ``frame_skip`` periods."""
+    import yaml
+
+    args = run / env_id / "args.yml"
+    given = dict(yaml.load(args.read_text(), Loader=yaml.UnsafeLoader)).get("env_kwargs") if args.is_file() else None
+    kwargs = given if given else _run_hyperparams(run, env_id).get("env_kwargs") or {}
+    if isinstance(kwargs, str):
+        kwargs = eval(kwargs)  # noqa: S307  (rl-zoo's own files; it evaluates the same strings)
+    return dict(kwargs)
 
 
 def _no_buffer(cls) -> dict:

@@ -184,3 +184,25 @@ def test_score_flies_the_trained_agent_and_an_untrained_one(trained):
     assert json.dumps(summary) == json.dumps(summarize(direct))  # NaN-safe equality
     untrained = zoo.score_run("td3", log, "hover", episodes=1, untrained=True)
     assert untrained["iae"]["mean"] != summary["iae"]["mean"]
+
+
+@needs_zoo
+def test_score_holds_the_action_of_a_frame_skip_run(trained):
+    """ppo.yml trains at frame_skip 2 (its env_kwargs): the scored policy holds each action 2 periods,
+    and flies as the model does on the frame_skip=2 env."""
+    from quadhover_env import QuadHoverVectorEnv
+    from quadhover_env.rollout import rollout
+
+    log, r = trained["ppo"]
+    assert r.returncode == 0, r.stderr[-2000:]
+    policy = zoo.load_zoo_policy(zoo.find_run(log, "ppo"), "ppo")
+    assert policy.frame_skip == 2 and policy.env_kwargs == {}
+    traj = rollout(policy, "tilted", [0], max_steps=40)
+    env = QuadHoverVectorEnv(1, "tilted", frame_skip=2, max_episode_steps=20)
+    obs, _ = env.reset(seed=0)
+    for k in range(min(20, traj.length[0] // 2)):
+        act, _ = policy.model.predict(policy.normalizer.normalize_obs(obs), deterministic=True)
+        obs, _, term, _, _ = env.step(act)
+        if term[0]:
+            break
+        assert np.array_equal(traj.states[0, 2 * (k + 1)], env.sim.state[0]), k

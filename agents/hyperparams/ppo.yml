@@ -8,6 +8,11 @@
 # train` steps the same number of envs through the batched adapter and can mix scenarios
 # (`--scenario all`), which the shipped policy needs.
 #
+# frame_skip 2: the policy acts at 50 Hz (each env step is 2 control periods, the action held), as
+# `quadhover train` does by default. `quadhover train` also flies PPO deterministically with the
+# thrust-mean action (agents/thrust_mean.py: the action with the stochastic policy's mean thrust);
+# rl-zoo3 uses SB3's mean action, which sits ~0.1 m under the target after a few 100 k steps.
+#
 # Chosen on a shared 2-core CPU (torch.set_num_threads(1): 2 threads were no faster), one seed per
 # setting, 1 M steps on `--scenario all`, 10 eval episodes per scenario every 100 k steps:
 #   n_epochs 10, batch_size 640
@@ -44,3 +49,4 @@ QuadHover-v0:
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
+  env_kwargs: {frame_skip: 2}
