@@ -24,11 +24,24 @@ calls ``torch.compile``, so both marks are moot:
   optimizer's ``state_dict`` and its ``optimizer_class`` stays ``torch.optim.Adam``.
 
 :func:`without_torch_compiler` applies both to an SB3 model.
+
+:func:`skip_distribution_checks` turns off ``torch.distributions``' argument validation in the
+training process: SB3 builds a ``Normal`` for every rollout step and minibatch, and each one checks
+that its mean and std are finite and the std positive, and every ``log_prob`` that its sample is real
+(~5 % of training's CPU in a profile). The checks only raise; the arithmetic and so the trained weights
+are bit-identical (``tests/test_time_to_beat.py``).
 """
 
 from __future__ import annotations
 
-__all__ = ["skip_dynamo_disable_wrappers", "plain_adam_step", "without_torch_compiler"]
+__all__ = ["skip_dynamo_disable_wrappers", "plain_adam_step", "without_torch_compiler", "skip_distribution_checks"]
+
+
+def skip_distribution_checks() -> None:
+    """``torch.distributions.Distribution.set_default_validate_args(False)`` (see the module docstring)."""
+    import torch.distributions
+
+    torch.distributions.Distribution.set_default_validate_args(False)
 
 
 def _is_disable_wrapper(fn) -> bool:

@@ -329,10 +329,11 @@ def _train(cfg: TrainConfig, out: Path, resume: tuple[Path, Path] | None) -> int
     from .atomic import atomic_write_json
     from .callbacks import AtomicCheckpointCallback, HoverEvalCallback, StopOnSignal
     from .checkpoints import save_checkpoint, save_model, save_vecnormalize
-    from .fast_start import skip_dynamo_disable_wrappers, without_torch_compiler
+    from .fast_start import skip_distribution_checks, skip_dynamo_disable_wrappers, without_torch_compiler
 
     torch.set_num_threads(cfg.torch_threads)
     skip_dynamo_disable_wrappers()  # agents/fast_start.py: ~1 s less start-up
+    skip_distribution_checks()  # the same weights, ~5 % less CPU
     algo_cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
     out.mkdir(parents=True, exist_ok=True)
 

@@ -107,3 +107,28 @@ def test_benchmark_clock_excludes_scoring_and_stops_at_the_first_beat(tmp_path, 
     res = b.run_seed(0, 1_000_000, 128, extra, ref, log=lambda *_: None)
     assert [c.steps for c in res.checkpoints] == [128] and res.first_beat is res.checkpoints[0]
     assert res.returncode != 0  # killed, not trained to the end
+
+
+def test_distribution_checks_off_train_the_same_weights():
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents.fast_start import skip_distribution_checks
+    from agents.vec_adapter import QuadHoverSB3VecEnv
+
+    def trained():
+        model = PPO("MlpPolicy", QuadHoverSB3VecEnv("tilted", 4), n_steps=32, batch_size=32, n_epochs=2, seed=3,
+                    policy_kwargs=dict(net_arch=[8]), device="cpu")
+        model.learn(256)
+        return [p.detach().clone() for p in model.policy.parameters()]
+
+    before = torch.distributions.Distribution._validate_args
+    try:
+        torch.distributions.Distribution.set_default_validate_args(True)
+        checked = trained()
+        skip_distribution_checks()
+        assert torch.distributions.Distribution._validate_args is False
+        unchecked = trained()
+    finally:
+        torch.distributions.Distribution.set_default_validate_args(before)
+    assert all(torch.equal(a, b) for a, b in zip(checked, unchecked))
