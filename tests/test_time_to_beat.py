@@ -27,8 +27,12 @@ def test_train_episode_s_cuts_training_episodes_only(tmp_path):
     # tilted starts hovering at the target, so with an untrained policy its 10 s episodes mostly outlive 0.2 s
     assert main(["train", "--scenario", "tilted", "--timesteps", "512", "--train-episode-s", "0.2",
                  "--out", str(out), "--checkpoint-freq", "0", *TINY]) == 0
-    lengths = episode_lengths(out)
-    assert lengths and max(lengths) == 20 and lengths.count(20) >= len(lengths) // 2
+    lengths = episode_lengths(out)  # 0.2 s = 10 policy steps of 2 periods (the default frame_skip)
+    assert lengths and max(lengths) == 10 and lengths.count(10) >= len(lengths) // 2
+    one = tmp_path / "frame_skip_1"
+    assert main(["train", "--scenario", "tilted", "--timesteps", "512", "--train-episode-s", "0.2", "--frame-skip",
+                 "1", "--out", str(one), "--checkpoint-freq", "0", *TINY]) == 0
+    assert max(episode_lengths(one)) == 20
     default = tmp_path / "default"
     assert main(["train", "--scenario", "tilted", "--timesteps", "512", "--out", str(default),
                  "--checkpoint-freq", "0", *TINY]) == 0
