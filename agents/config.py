@@ -89,10 +89,34 @@ def parse_randomize(spec: str):
         raise ValueError(f"--randomize: {e}") from None
 
 
+def parse_reward_weights(spec: str) -> dict[str, float]:
+    """``--reward-weights``: comma-separated ``name=value`` pairs of the env's reward weights
+    (:class:`quadhover_env.RewardWeights`: position_l1, position, tilt, yaw, velocity, rate, effort,
+    action_rate); "" is none. ValueError naming the pair and what is valid."""
+    from quadhover_env.reward import RewardWeights, check_weight
+
+    names = [f.name for f in dataclasses.fields(RewardWeights)]
+    out: dict[str, float] = {}
+    for part in [p.strip() for p in spec.split(",")] if spec.strip() else []:
+        name, sep, value = part.partition("=")
+        name = name.strip()
+        if not sep or name not in names:
+            raise ValueError(f"{part!r} is not name=value with a reward weight's name ({', '.join(names)})")
+        if name in out:
+            raise ValueError(f"reward weight {name} given twice")
+        try:
+            number = float(value)
+        except ValueError:
+            raise ValueError(f"reward weight {name}={value.strip()!r} is not a number") from None
+        out[name] = check_weight(f"reward weight {name}", number)
+    return out
+
+
 def env_options(vehicle: str, randomize: str = "none", action_history: int = 0,
-                action_rate_penalty: float = 0.0, effort_penalty: float = W_EFFORT) -> dict[str, Any]:
-    """The env keywords of a run's ``--vehicle``, ``--randomize``, ``--action-history`` and
-    ``--action-rate-penalty`` (validated)."""
+                action_rate_penalty: float = 0.0, effort_penalty: float = W_EFFORT,
+                reward_weights: str = "") -> dict[str, Any]:
+    """The env keywords of a run's ``--vehicle``, ``--randomize``, ``--action-history``,
+    ``--action-rate-penalty``, ``--effort-penalty`` and ``--reward-weights`` (validated)."""
     opts: dict[str, Any] = {"vehicle": parse_vehicle(vehicle)}
     dist = parse_randomize(randomize)
     if dist is not None:
@@ -110,6 +134,12 @@ def env_options(vehicle: str, randomize: str = "none", action_history: int = 0,
         opts["action_rate_penalty"] = float(action_rate_penalty)
     if effort_penalty != W_EFFORT:
         opts["effort_penalty"] = float(effort_penalty)
+    weights = parse_reward_weights(reward_weights)
+    for key, flag in (("effort", "effort_penalty"), ("action_rate", "action_rate_penalty")):
+        if key in weights and flag in opts:
+            raise ValueError(f"--reward-weights {key}=... and --{flag.replace('_', '-')} set the same weight; give one")
+    if weights:
+        opts["reward_weights"] = weights
     return opts
 
 
@@ -157,6 +187,11 @@ class TrainConfig:
     evaluation scorecard does not use the reward."""
     effort_penalty: float = W_EFFORT
     """Reward weight on sum_i (a_i - a_hover)^2, the rotor effort (the env's default 0.05). Training only."""
+    reward_weights: str = ""
+    """Other weights of the training reward, as comma-separated name=value pairs of the env's
+    reward_weights (position_l1, position, tilt, yaw, velocity, rate, effort, action_rate; see
+    quadhover_env/reward.py), e.g. position_l1=2,position=0; the rest keep the env's defaults.
+    Training only: the evaluation scorecard does not use the reward."""
     train_episode_s: float = 0.0
     """Time limit of a *training* episode, s (0: each scenario's own duration, 10-30 s). Shorter
     episodes mean more resets, so more take-offs and airborne starts per sample; a cut episode is

@@ -23,9 +23,9 @@ from .atomic import atomic_write, atomic_write_text
 
 _LIBRARIES = ("numpy", "torch", "stable_baselines3", "gymnasium", "numba", "scipy")
 _COMMAND_FIELDS = ("algo", "scenario", "vehicle", "randomize", "action_history", "action_rate_penalty", "effort_penalty",
-                   "frame_skip", "deterministic_action", "learning_rate", "timesteps", "seed", "out")
+                   "reward_weights", "frame_skip", "deterministic_action", "learning_rate", "timesteps", "seed", "out")
 _DEFAULTS = {"vehicle": "ideal", "randomize": "none", "action_history": 0, "action_rate_penalty": 0.0,
-             "effort_penalty": 0.05, "learning_rate": 3e-4}
+             "effort_penalty": 0.05, "reward_weights": "", "learning_rate": 3e-4}
 
 
 def train_command(config: dict) -> str:

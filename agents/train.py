@@ -79,6 +79,11 @@ def validate(cfg: TrainConfig, source: str = "") -> tuple:
     check_config(cfg, source)
     scenarios = parse_scenarios(cfg.scenario)
     where = f"{source}: " if source else ""
+    try:  # how the reward options combine (each alone is checked by its rule)
+        env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty,
+                    cfg.reward_weights)
+    except ValueError as e:
+        raise ConfigError(f"{where}{e}") from None
     if cfg.n_envs < len(scenarios):
         raise ConfigError(f"{where}--n-envs {cfg.n_envs} is fewer than the {len(scenarios)} scenarios "
                           f"({', '.join(s.name for s in scenarios)}); use at least one env per scenario")
@@ -217,7 +222,8 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
     from .vec_adapter import QuadHoverSB3VecEnv
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
-    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty)
+    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty,
+                       cfg.reward_weights)
     if cfg.frame_skip != 1:  # training (and its evaluations) at the policy's rate; the scorecard holds the action
         opts["frame_skip"] = cfg.frame_skip
     train_opts = dict(opts, max_episode_steps=train_episode_steps(cfg.train_episode_s, cfg.frame_skip)) \

@@ -147,6 +147,12 @@ def _randomize(v):
     parse_randomize(v)
 
 
+def _reward_weights(v):
+    from .config import parse_reward_weights
+
+    parse_reward_weights(v)
+
+
 def _policy(v):
     from .policies import check_policy_name
 
@@ -173,6 +179,7 @@ TRAIN_RULES: dict[str, Rule] = {
     "action_history": integer(0, 100),
     "action_rate_penalty": number(0),
     "effort_penalty": number(0),
+    "reward_weights": raises(_reward_weights, "comma-separated name=value reward weights"),
     "train_episode_s": number(0),
     "frame_skip": integer(1, 100),
     "deterministic_action": choice("thrust_mean", "mean"),

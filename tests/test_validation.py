@@ -20,7 +20,7 @@ CONFIGS = (TrainConfig, EvaluateConfig, CompareConfig, RobustnessConfig)
 BAD = {
     "TrainConfig": dict(
         algo="dqn", scenario="windy", timesteps=0, seed=-1, n_envs=0, vehicle="shiny", randomize="wild",
-        action_history=101, action_rate_penalty=float("nan"), effort_penalty=-1.0, train_episode_s=float("nan"), frame_skip=0,
+        action_history=101, action_rate_penalty=float("nan"), effort_penalty=-1.0, reward_weights="tilt=-1", train_episode_s=float("nan"), frame_skip=0,
         deterministic_action="median", out=5, resume=None,
         overwrite="yes", n_steps=0, batch_size=1, n_epochs=0, learning_rate=float("nan"), gamma=1.5,
         gae_lambda=-0.1, clip_range=float("nan"), ent_coef=-0.01, max_grad_norm=-1.0, net_arch=(64, 0),
