@@ -143,13 +143,17 @@ def env_options(vehicle: str, randomize: str = "none", action_history: int = 0,
     return opts
 
 
-TRAIN_LEGACY = {"frame_skip": 1, "deterministic_action": "mean"}
+TRAIN_LEGACY = {"frame_skip": 1, "deterministic_action": "mean", "reward_weights": ""}
 """What a run whose ``config.json`` lacks these fields (written before they existed) was trained with."""
 
 
 def split_evenly(n: int, k: int) -> list[int]:
     """n items into k groups as evenly as possible, the first groups taking the remainder."""
     return [n // k + (1 if i < n % k else 0) for i in range(k)]
+
+
+TRAIN_REWARD_WEIGHTS = "position_l1=4,position=0"
+"""``quadhover train``'s default ``--reward-weights`` (the env's own default reward is unchanged)."""
 
 
 @dataclass(frozen=True)
@@ -170,7 +174,8 @@ class TrainConfig:
     More envs make rollouts cheaper per sample, but the 10 gradient epochs (~55 us per sample)
     then dominate (benchmarks/bench_train.py), and each update sees n_steps * n_envs samples.
     512 envs x 128 steps with 2 epochs x 2048 ran 8.7x more env-steps/s but needed 2-8 M steps
-    (27-95 s, seeds 0-1) to beat the fuzzy controller on the gust; these defaults 350-650 k (45-74 s)."""
+    (27-95 s, seeds 0-1) to beat the fuzzy controller on the gust; these defaults 350-650 k (45-74 s)
+    (both at frame skip 1 with the mean action and the env's reward, before the changes of docs/time_to_beat.md)."""
     vehicle: str = "ideal"
     """Vehicle flown in training: ideal (the paper's) or realistic (motor lag, delay, sensor noise,
     wind moments); see quadhover_env.VEHICLES."""
@@ -187,11 +192,16 @@ class TrainConfig:
     evaluation scorecard does not use the reward."""
     effort_penalty: float = W_EFFORT
     """Reward weight on sum_i (a_i - a_hover)^2, the rotor effort (the env's default 0.05). Training only."""
-    reward_weights: str = ""
-    """Other weights of the training reward, as comma-separated name=value pairs of the env's
-    reward_weights (position_l1, position, tilt, yaw, velocity, rate, effort, action_rate; see
-    quadhover_env/reward.py), e.g. position_l1=2,position=0; the rest keep the env's defaults.
-    Training only: the evaluation scorecard does not use the reward."""
+    reward_weights: str = TRAIN_REWARD_WEIGHTS
+    """Weights of the training reward, as comma-separated name=value pairs of the env's reward_weights
+    (position_l1, position, tilt, yaw, velocity, rate, effort, action_rate; quadhover_env/reward.py);
+    the others keep the env's defaults ('': the env's own reward). The default drops the squared
+    position term and quadruples the linear one: the position part of the reward is exp(-4 |e|)
+    instead of exp(-|e| - |e|^2), so a 3 cm error costs 11 % instead of 3 % (a sharper optimum), and
+    resting on the ground 1 m below the target earns 0.02 a step instead of 0.14 (less to gain by
+    never taking off). With it each of 10 seeds beat the fuzzy controller on the gust in 9.5-14.5 s;
+    with the env's reward 2 of 5 had not within 600 k periods, and position_l1 2 and 3 were in
+    between (docs/time_to_beat.md). Training only: the evaluation scorecard does not use the reward."""
     train_episode_s: float = 0.0
     """Time limit of a *training* episode, s (0: each scenario's own duration, 10-30 s). Shorter
     episodes mean more resets, so more take-offs and airborne starts per sample; a cut episode is
@@ -202,9 +212,10 @@ class TrainConfig:
     (the env's frame_skip; the physics still runs at 100 Hz). Each training sample then covers
     frame_skip periods, so --timesteps, --n-steps, --checkpoint-freq and --eval-freq count policy steps
     of frame_skip periods. Evaluation and the scorecard fly the 100 Hz env with the policy holding its
-    action (the same flight); the model's frame_skip is read from its config.json. 2 (50 Hz) beat the
-    fuzzy controller on the gust in 270-380 k periods on 7 of 8 seeds, against 200-660 k (3 of 5 seeds
-    by 500 k) at 1; 3 and 4 learned slower (docs/time_to_beat.md)."""
+    action (the same flight); the model's frame_skip is read from its config.json. With the
+    thrust-mean action and the env's reward, 2 (50 Hz) beat the fuzzy controller on the gust in
+    270-380 k periods on 6 of 8 seeds (an in-process probe), against 200-660 k periods (4 of 5 seeds
+    by 700 k) at 1; 3 and 4 learned slower (docs/time_to_beat.md)."""
     deterministic_action: str = field(default="thrust_mean", metadata={"choices": ("thrust_mean", "mean")})
     """PPO's action when flown deterministically (evaluation, scorecards): thrust_mean, the action with
     the stochastic policy's expected squared rotor speed, hence its mean thrust and torques
@@ -251,7 +262,8 @@ class TrainConfig:
     """Initial log standard deviation of the Gaussian policy (std 0.37 in action units, where hover
     is -0.05 and [-1, 1] spans 0..1906 rad/s); SB3's default 0 (std 1) flips the vehicle at once.
     -2 (std 0.14) beat the fuzzy controller on the gust sooner on seed 0 (230 k vs 340 k steps) but
-    not on seeds 1-4 (none by 300 k; -1: seed 3 at 200 k), so -1 stays (docs/time_to_beat.md)."""
+    not on seeds 1-4 (none by 300 k; -1: seed 3 at 200 k), so -1 stays (docs/time_to_beat.md; frame
+    skip 1, mean action); at frame skip 2 with the thrust-mean action -1.5 was slower than -1 too."""
     norm_reward: bool = True
     """Also normalise rewards by VecNormalize (observations are always normalised). Returns are
     O(100) per episode-second; unscaled value targets made learning 2-3x slower (90 % crashes at

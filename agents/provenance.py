@@ -15,6 +15,7 @@ import hashlib
 import json
 import platform
 import re
+import shlex
 import shutil
 from importlib import metadata
 from pathlib import Path
@@ -25,7 +26,7 @@ _LIBRARIES = ("numpy", "torch", "stable_baselines3", "gymnasium", "numba", "scip
 _COMMAND_FIELDS = ("algo", "scenario", "vehicle", "randomize", "action_history", "action_rate_penalty", "effort_penalty",
                    "reward_weights", "frame_skip", "deterministic_action", "learning_rate", "timesteps", "seed", "out")
 _DEFAULTS = {"vehicle": "ideal", "randomize": "none", "action_history": 0, "action_rate_penalty": 0.0,
-             "effort_penalty": 0.05, "reward_weights": "", "learning_rate": 3e-4}
+             "effort_penalty": 0.05, "learning_rate": 3e-4}
 
 
 def train_command(config: dict) -> str:
@@ -36,7 +37,9 @@ def train_command(config: dict) -> str:
     parts = ["quadhover train"]
     for key in _COMMAND_FIELDS:
         value = config.get(key, TRAIN_LEGACY.get(key))
-        if key in TRAIN_LEGACY and value == getattr(TrainConfig, key):
+        if key in TRAIN_LEGACY:
+            if value != getattr(TrainConfig, key):
+                parts.append(f"--{key.replace('_', '-')} {shlex.quote(str(value))}")
             continue
         if value is None or (key in _DEFAULTS and value == _DEFAULTS[key]):  # absent from older runs: the default
             continue

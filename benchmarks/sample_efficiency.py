@@ -3,7 +3,8 @@
     python benchmarks/sample_efficiency.py --seeds 0,1,2,3,4 --timesteps 200000 --checkpoint-every 10000
     python benchmarks/sample_efficiency.py --seeds 0 --timesteps 2500000 --checkpoint-every 100000 \
         --name robust -- --scenario all --vehicle realistic --randomize wide --action-history 10 \
-        --action-rate-penalty 1.0 --effort-penalty 0.2 --learning-rate 1e-4     # the robust recipe
+        --action-rate-penalty 1.0 --effort-penalty 0.2 --learning-rate 1e-4 \
+        --frame-skip 1 --deterministic-action mean --reward-weights ''     # the robust recipe
 
 Every seed trains with ``quadhover train`` in a subprocess for the whole budget (options after
 ``--`` go to it), and every checkpoint is scored on the `gust` scenario, seeds 0-4, with the

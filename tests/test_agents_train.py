@@ -212,7 +212,9 @@ def test_hyperparams_yml_matches_the_cli_defaults():
                 "ent_coef", "max_grad_norm"):
         assert zoo[key] == getattr(cfg, key), key
     assert zoo["normalize"] == f"dict(norm_obs=True, norm_reward={cfg.norm_reward}, gamma={cfg.gamma})"
-    assert zoo["env_kwargs"] == {"frame_skip": cfg.frame_skip}
+    from agents.config import parse_reward_weights
+
+    assert zoo["env_kwargs"] == {"frame_skip": cfg.frame_skip, "reward_weights": parse_reward_weights(cfg.reward_weights)}
     net = list(cfg.net_arch)
     activation = {"tanh": "nn.Tanh", "relu": "nn.ReLU"}[cfg.activation]
     assert zoo["policy_kwargs"] == (f"dict(log_std_init={cfg.log_std_init}, net_arch=dict(pi={net}, vf={net}), "

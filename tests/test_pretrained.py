@@ -28,7 +28,8 @@ def test_shipped_files_are_small_and_have_provenance():
     for path in (PRETRAINED_DIR / "PROVENANCE.json", PRETRAINED_DIR / "robust" / "PROVENANCE.json"):
         shipped = json.loads(path.read_text())  # the command repeats the run under today's defaults
         assert shipped["command"] == train_command(shipped["config"]), path
-        assert "--deterministic-action mean" in shipped["command"] and "--frame-skip" not in shipped["command"]
+        assert "--deterministic-action mean" in shipped["command"] and "--frame-skip 1" in shipped["command"]
+        assert "--reward-weights ''" in shipped["command"]
     from stable_baselines3 import PPO
 
     assert PPO.load(PRETRAINED_MODEL, device="cpu").num_timesteps == prov["timesteps"]

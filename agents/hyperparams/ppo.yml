@@ -8,8 +8,9 @@
 # train` steps the same number of envs through the batched adapter and can mix scenarios
 # (`--scenario all`), which the shipped policy needs.
 #
-# frame_skip 2: the policy acts at 50 Hz (each env step is 2 control periods, the action held), as
-# `quadhover train` does by default. `quadhover train` also flies PPO deterministically with the
+# env_kwargs as `quadhover train`'s defaults: frame_skip 2 (the policy acts at 50 Hz, each env step is
+# 2 control periods with the action held) and the training reward's weights (position_l1 4, position 0:
+# exp(-4 |e|) for the position; agents/config.py::TrainConfig.reward_weights). `quadhover train` also flies PPO deterministically with the
 # thrust-mean action (agents/thrust_mean.py: the action with the stochastic policy's mean thrust);
 # rl-zoo3 uses SB3's mean action, which sits ~0.1 m under the target after a few 100 k steps.
 #
@@ -25,7 +26,8 @@
 #   normalize        observations and rewards: without reward normalisation the value targets are
 #                    O(100) and learning is 2-3x slower (crashes still 90 % at 400 k steps).
 #   log_std_init -1  std 0.37 in action units; SB3's default std 1 flips the vehicle within ~0.3 s.
-#                    Steps to beat the fuzzy controller on the gust (docs/time_to_beat.md, python
+#                    Steps to beat the fuzzy controller on the gust (frame skip 1, before the changes of
+#                    docs/time_to_beat.md; python
 #                    benchmarks/bench_time_to_beat.py, 300 k budget): -1: seed 0 340 k, seed 3 200 k,
 #                    seeds 1, 2, 4 > 300 k; -2 (std 0.14): seed 0 230 k, seeds 1-4 > 300 k; -1.5 and
 #                    -2.5 were behind on seed 0. --train-episode-s 5 (shorter training episodes): no
@@ -49,4 +51,4 @@ QuadHover-v0:
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
-  env_kwargs: {frame_skip: 2}
+  env_kwargs: {frame_skip: 2, reward_weights: {position_l1: 4.0, position: 0.0}}
