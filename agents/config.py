@@ -199,7 +199,7 @@ class TrainConfig:
     position term and quadruples the linear one: the position part of the reward is exp(-4 |e|)
     instead of exp(-|e| - |e|^2), so a 3 cm error costs 11 % instead of 3 % (a sharper optimum), and
     resting on the ground 1 m below the target earns 0.02 a step instead of 0.14 (less to gain by
-    never taking off). With it each of 10 seeds beat the fuzzy controller on the gust in 9.5-14.5 s;
+    never taking off). With it each of 10 seeds beat the fuzzy controller on the gust in 9.5-14.6 s;
     with the env's reward 2 of 5 had not within 600 k periods, and position_l1 2 and 3 were in
     between (docs/time_to_beat.md). Training only: the evaluation scorecard does not use the reward."""
     train_episode_s: float = 0.0
