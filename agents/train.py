@@ -23,13 +23,15 @@ are written atomically (:mod:`agents.atomic`: a run stopped mid-save never leave
 | ``summary.json`` | steps, wall time, env-steps/s, last evaluation |
 | ``.quadhover.lock`` | the writer's lock (pid, host, start time, command) |
 
-Loading a trained model (plain SB3; nothing from this package is needed but the env)::
+Loading a trained model (plain SB3 and the env; the default policy class, ``ThrustMeanPolicy``, is
+in ``agents.thrust_mean``, so ``agents`` must be importable)::
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
-    from agents.vec_adapter import QuadHoverSB3VecEnv   # or DummyVecEnv([lambda: gym.make("QuadHover-v0")])
+    from agents.vec_adapter import QuadHoverSB3VecEnv   # or DummyVecEnv([lambda: gym.make("QuadHover-v0", frame_skip=2)])
 
-    venv = VecNormalize.load("runs/NAME/vecnormalize.pkl", QuadHoverSB3VecEnv("gust", n_envs=1))
+    # the run's frame_skip (config.json; 2 by default): each action is held for that many 10 ms periods
+    venv = VecNormalize.load("runs/NAME/vecnormalize.pkl", QuadHoverSB3VecEnv("gust", n_envs=1, frame_skip=2))
     venv.training = False       # freeze the statistics
     venv.norm_reward = False    # report raw rewards
     model = PPO.load("runs/NAME/model.zip", device="cpu")
@@ -215,6 +217,16 @@ def train_episode_steps(seconds: float, frame_skip: int = 1) -> int:
     return max(int(round(seconds / (DT * frame_skip))), 1)
 
 
+def training_env_options(cfg: TrainConfig) -> dict[str, Any]:
+    """The env keywords of a run's training envs and training evaluations (vehicle, randomisation,
+    action history, reward weights, frame skip; not the time limit)."""
+    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty,
+                       cfg.reward_weights)
+    if cfg.frame_skip != 1:  # training (and its evaluations) at the policy's rate; the scorecard holds the action
+        opts["frame_skip"] = cfg.frame_skip
+    return opts
+
+
 def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | None):
     """(training env, eval env, eval adapter): both VecNormalize(VecMonitor(adapter))."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -222,10 +234,7 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
     from .vec_adapter import QuadHoverSB3VecEnv
 
     monitor_file = out / ("monitor.csv" if start_steps == 0 else f"resume_{start_steps}.monitor.csv")
-    opts = env_options(cfg.vehicle, cfg.randomize, cfg.action_history, cfg.action_rate_penalty, cfg.effort_penalty,
-                       cfg.reward_weights)
-    if cfg.frame_skip != 1:  # training (and its evaluations) at the policy's rate; the scorecard holds the action
-        opts["frame_skip"] = cfg.frame_skip
+    opts = training_env_options(cfg)
     train_opts = dict(opts, max_episode_steps=train_episode_steps(cfg.train_episode_s, cfg.frame_skip)) \
         if cfg.train_episode_s else opts
     train_monitor = VecMonitor(QuadHoverSB3VecEnv(cfg.scenario, cfg.n_envs, **train_opts), str(monitor_file),

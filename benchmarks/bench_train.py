@@ -80,16 +80,21 @@ def make_ideal(n_envs: int, observation_space, action_space):
     return IdealVecEnv()
 
 
-def make_base(kind: str, scenario: str, n_envs: int):
+def make_base(kind: str, scenario: str, n_envs: int, cfg: TrainConfig | None = None):
+    """The VecEnv of one row, with the env options ``quadhover train`` trains with (frame skip, reward
+    weights, ...: :func:`agents.train.training_env_options` of ``cfg``, default the shipped TrainConfig)."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    adapter = QuadHoverSB3VecEnv(scenario, n_envs)
+    from agents.train import training_env_options
+
+    opts = training_env_options(cfg or TrainConfig())
+    adapter = QuadHoverSB3VecEnv(scenario, n_envs, **opts)
     if kind == "adapter":
         return adapter
     if kind == "ideal":
         return make_ideal(n_envs, adapter.observation_space, adapter.action_space)
     scenarios = [adapter.scenarios[k] for k, sl in enumerate(adapter.slices) for _ in range(sl.stop - sl.start)]
-    return DummyVecEnv([lambda s=s: gym.make("QuadHover-v0", scenario=s) for s in scenarios])
+    return DummyVecEnv([lambda s=s: gym.make("QuadHover-v0", scenario=s, **opts) for s in scenarios])
 
 
 class Trainer:
@@ -100,11 +105,12 @@ class Trainer:
         from stable_baselines3.common.logger import Logger
         from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
+        from agents.thrust_mean import policy_class
         from agents.train import algo_kwargs, policy_kwargs
 
-        self.env = VecNormalize(VecMonitor(make_base(kind, scenario, n_envs)), gamma=cfg.gamma,
+        self.env = VecNormalize(VecMonitor(make_base(kind, scenario, n_envs, cfg)), gamma=cfg.gamma,
                                 norm_reward=cfg.norm_reward)
-        self.model = PPO("MlpPolicy", self.env, seed=cfg.seed, device="cpu", policy_kwargs=policy_kwargs(cfg),
+        self.model = PPO(policy_class(cfg.deterministic_action), self.env, seed=cfg.seed, device="cpu", policy_kwargs=policy_kwargs(cfg),
                          **algo_kwargs(cfg))
         self.model.set_logger(Logger(None, []))  # no log files (SB3's default makes an SB3-<time> folder in /tmp)
         self.per_rollout = cfg.n_steps * n_envs
@@ -204,10 +210,13 @@ def main() -> None:
     parser.add_argument("--dummy", action="store_true", help="also measure DummyVecEnv over gym.make (slow)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    from agents.fast_start import skip_distribution_checks
+
+    skip_distribution_checks()  # as quadhover train does
     cfg = dataclasses.replace(defaults, n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.n_epochs)
     kinds = ["adapter", "ideal"] + (["dummy"] if args.dummy else [])
     print(f"PPO n_steps={cfg.n_steps} batch_size={cfg.batch_size} n_epochs={cfg.n_epochs} net={list(cfg.net_arch)} "
-          f"lr={cfg.learning_rate:g}, scenario `{args.scenario}`, torch threads {args.threads}, "
+          f"lr={cfg.learning_rate:g}, frame skip {cfg.frame_skip}, scenario `{args.scenario}`, torch threads {args.threads}, "
           f"best of {args.windows} windows of {args.rollouts} rollout(s)\n")
     print("| vec env | n_envs | PPO learn | PPO learn, composed | rollout phase | gradient share | VecEnv.step only "
           "| learn / composed / rollout / step vs ideal |")
