@@ -177,10 +177,8 @@ class HoverSimulator:
         """(N,) the reward of the last step: the mean of its control periods' rewards."""
         self.code = np.zeros(n, dtype=np.int64)
         """(N,) the episode-end code of the last step (0: flying on)."""
-        self._active = np.ones(n, dtype=bool)  # the copies the kernel steps in this control period
-        self._reward_sum = np.zeros(n)
-        self._periods = np.zeros(n, dtype=np.int64)
-        self._code = np.zeros(n, dtype=np.int64)
+        self._frame_winds = np.zeros((self.frame_skip, n, 3))  # the wind of each period of a step
+        self._rows = np.arange(n)
         if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer))
                                         or num_threads < 1):
             raise ValueError(f"num_threads must be an int >= 1 (or None: numba's thread count), got {num_threads!r}")
@@ -295,48 +293,32 @@ class HoverSimulator:
 
     def step(self, action: np.ndarray) -> None:
         """Advance every vehicle by ``frame_skip`` control periods under ``action`` (held), or until its
-        episode ends in one of them; results land in ``obs``, ``reward`` (the mean over the periods
-        flown), ``code``."""
-        active = self._active
-        active[:] = True
-        if self.frame_skip == 1:
-            self._period(action, active)
-        else:
-            total, flown, code = self._reward_sum, self._periods, self._code
-            total[:] = 0.0
-            flown[:] = 0
-            code[:] = 0
-            for _ in range(self.frame_skip):
-                self._period(action, active)
-                total[active] += self.reward[active]
-                flown += active
-                ended = active & (self.code != 0)
-                code[ended] = self.code[ended]
-                active &= ~ended
-                if not active.any():
-                    break
-            self.reward[:] = total / flown
-            self.code[:] = code
-        if self.action_history:
-            self.history[:, 1:] = self.history[:, :-1]
-            self.history[:, 0] = np.clip(action, -1.0, 1.0)
-
-    def _period(self, action: np.ndarray, active: np.ndarray) -> None:
-        """One control period of the ``active`` vehicles (one kernel call); the others are left as they are."""
-        if not self.mixed:
-            self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
-        else:
-            for rows, process in self._blowing:
-                self.wind[rows] = process.velocity(self.steps[rows] * self.dt)
-        args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
+        episode ends in one of them (one kernel call); results land in ``obs``, ``reward`` (the mean over
+        the periods flown), ``code``; ``wind`` is the wind of each vehicle's last period flown."""
+        winds = self._frame_winds
+        for j in range(self.frame_skip):  # the wind does not depend on the vehicle: all periods' up front
+            t = (self.steps + j) * self.dt if j else self.steps * self.dt
+            if not self.mixed:
+                winds[j] = self._wind_process.velocity(t)
+            else:
+                for rows, process in self._blowing:
+                    winds[j, rows] = process.velocity(t[rows])
+        before = self.steps.copy() if self.frame_skip > 1 else None
+        args = (self.state, action, winds, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
                 self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-                self._last_action, self._weights, active)
+                self._last_action, self._weights)
         if self.chunks > 1:
             kernel.step_parallel(self.chunks, *args)
         else:
             kernel.step(*args)
-        self.steps += active
+        if before is None:
+            self.wind[:] = winds[0]
+        else:
+            self.wind[:] = winds[self.steps - before - 1, self._rows]
+        if self.action_history:
+            self.history[:, 1:] = self.history[:, :-1]
+            self.history[:, 0] = np.clip(action, -1.0, 1.0)
 
 
 def check_action(action, num_envs: int | None) -> np.ndarray:

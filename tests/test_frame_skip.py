@@ -57,7 +57,7 @@ def test_held_action_equals_k_default_steps(scenario, vehicle):
             o_one, r, *_ = one.step(action)
             rs.append(r)
         assert np.array_equal(o_fs, o_one) and np.array_equal(fs.sim.state, one.sim.state), step
-        assert np.array_equal(fs.sim.rotor_speeds, one.sim.rotor_speeds)
+        assert np.array_equal(fs.sim.rotor_speeds, one.sim.rotor_speeds) and np.array_equal(fs.sim.wind, one.sim.wind)
         np.testing.assert_allclose(r_fs, np.mean(rs, axis=0), rtol=1e-15, atol=0)
         np.testing.assert_allclose(info["time"], (step + 1) * k * 0.01)
         assert not t_fs.any() and not tr_fs.any()
@@ -149,3 +149,17 @@ def test_frame_skip_1_is_the_default_env_bit_for_bit():
         ra, rb = a.step(act)[1], b.step(act)[1]
         assert np.array_equal(ra, rb) and np.array_equal(a.sim.state, b.sim.state)
     assert a.sim.state[:, S.Z].max() < 0  # it flew
+
+
+def test_a_frame_skip_step_is_one_kernel_call(monkeypatch):
+    """All k periods of a step (and every copy) in one compiled call: the winds are drawn up front."""
+    from quadhover_env import kernel
+
+    venv = QuadHoverVectorEnv(3, ["turbulence", "hover", "gust"], frame_skip=4)
+    venv.reset(seed=0)
+    calls = []
+    step = kernel.step
+    monkeypatch.setattr(kernel, "step", lambda *args: calls.append(args[2].shape) or step(*args))
+    for _ in range(3):
+        venv.step(np.full((3, 4), -0.049, dtype=np.float32))
+    assert calls == [(4, 3, 3)] * 3 and list(venv.sim.steps) == [12] * 3
