@@ -54,6 +54,7 @@ def run_zoo_script(script: str, args: Sequence[str]) -> None:
     _require_rl_zoo3()
     import quadhover_env  # noqa: F401  (registers QuadHover-v0)
 
+    keep_torch_threads()
     module = ZOO_SCRIPTS[script]
     saved = sys.argv
     sys.argv = [module, *args]
@@ -61,6 +62,23 @@ def run_zoo_script(script: str, args: Sequence[str]) -> None:
         runpy.run_module(module, run_name="__main__", alter_sys=True)
     finally:
         sys.argv = saved
+
+
+def keep_torch_threads() -> None:
+    """Start numba's thread pool now, then give torch back its own thread count.
+
+    Starting numba's OpenMP layer (the env's first ``numba.get_num_threads()``, at its construction)
+    sets the process's OpenMP thread count to ``NUMBA_NUM_THREADS`` (the number of cores), and torch
+    shares that count: ``OMP_NUM_THREADS=1`` became 2 torch threads once the first env was made. On
+    this 2-core machine with the other core busy, a 64x64 SAC gradient step then took 25-70 ms
+    instead of ~1 ms. Started here, before the script makes its envs, the pool is not started again.
+    """
+    import numba
+    import torch
+
+    threads = torch.get_num_threads()
+    numba.get_num_threads()  # starts the threading layer (once per process)
+    torch.set_num_threads(threads)
 
 
 def has_rl_zoo3() -> bool:
@@ -201,6 +219,7 @@ def _score_main(argv: Sequence[str]) -> int:
     p.add_argument("--out", default=None, help="write the full summary here as JSON")
     a = p.parse_args(argv)
     _require_rl_zoo3()
+    keep_torch_threads()
     summary = score_run(a.algo, a.folder, a.scenario, a.episodes, a.seed, a.exp_id, a.checkpoint, a.untrained)
     line = "  ".join(f"{k}={summary[k].get('mean', float('nan')):.4g}" for k in SCORE_METRICS)
     print(f"{a.algo} {a.scenario} ({a.episodes} episodes): {line}")

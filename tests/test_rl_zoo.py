@@ -98,6 +98,32 @@ def run_zoo(*args, timeout=900):
                           timeout=timeout, env=CHILD_ENV, cwd=ROOT)
 
 
+PROBE_THREADS = """
+import gymnasium as gym, numpy as np, torch
+env = gym.make("QuadHover-v0")
+env.reset(seed=0)
+env.step(np.zeros(4, np.float32))
+print("torch threads", torch.get_num_threads())
+"""
+
+
+@needs_zoo
+def test_zoo_scripts_keep_torch_at_omp_num_threads_after_the_env_starts_numba(tmp_path):
+    # numba's OpenMP layer, started by the env, set the process's OpenMP thread count to
+    # NUMBA_NUM_THREADS, and torch took it: OMP_NUM_THREADS=1 became 2 torch threads inside rl-zoo
+    # (SAC's gradient steps 25-70x slower with the other core busy)
+    (tmp_path / "probe_threads.py").write_text(PROBE_THREADS)
+    child = ("from agents import zoo\n"
+             "zoo.ZOO_SCRIPTS['probe'] = 'probe_threads'\n"
+             "zoo.run_zoo_script('probe', [])\n")
+    env = {**CHILD_ENV, "NUMBA_NUM_THREADS": "2",
+           "PYTHONPATH": os.pathsep.join([str(tmp_path), CHILD_ENV["PYTHONPATH"]])}
+    out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=300, env=env,
+                         cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert "torch threads 1" in out.stdout
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     """One tiny rl-zoo3 training per shipped file (through agents.zoo, no --gym-packages): algo -> log folder."""
