@@ -65,13 +65,14 @@ def run_zoo_script(script: str, args: Sequence[str]) -> None:
 
 
 def keep_torch_threads() -> None:
-    """Start numba's thread pool now, then give torch back its own thread count.
+    """Start numba's thread pool now, then pin torch to the thread count it had.
 
-    Starting numba's OpenMP layer (the env's first ``numba.get_num_threads()``, at its construction)
-    sets the process's OpenMP thread count to ``NUMBA_NUM_THREADS`` (the number of cores), and torch
-    shares that count: ``OMP_NUM_THREADS=1`` became 2 torch threads once the first env was made. On
-    this 2-core machine with the other core busy, a 64x64 SAC gradient step then took 25-70 ms
-    instead of ~1 ms. Started here, before the script makes its envs, the pool is not started again.
+    torch, unless ``torch.set_num_threads`` was called, uses OpenMP's thread count, and starting
+    numba's OpenMP layer (the env's first ``numba.get_num_threads()``, when it is made) raises that to
+    ``NUMBA_NUM_THREADS`` (the number of cores): under ``OMP_NUM_THREADS=1`` rl-zoo3 (which calls
+    ``set_num_threads`` only with ``--num-threads``) trained with 2 torch threads, and on this 2-core
+    machine with the other core busy a 64x64 SAC gradient step took 25-70 ms instead of ~1 ms. Once
+    started here, before the script makes its envs, the pool is not started again.
     """
     import numba
     import torch

@@ -1,35 +1,38 @@
 # SAC for QuadHover-v0 in rl-baselines3-zoo format (measured result below and in docs/ecosystem.md).
 #
 #   OMP_NUM_THREADS=1 python -m agents.zoo train --algo sac --env QuadHover-v0 \
-#       -conf agents/hyperparams/sac.yml --log-folder logs --eval-freq -1 --save-freq 10000 --seed 0
-#   python -m agents.zoo score --algo sac -f logs --scenario hover --episodes 5   # QuadHover's scorecard
-#   (python -m rl_zoo3.train ... --gym-packages quadhover_env works the same; agents.zoo also runs
-#   record_video, which has no --gym-packages)
+#       -conf agents/hyperparams/sac.yml --log-folder logs --eval-freq -1 --save-freq 50000 --seed 0
+#   python -m agents.zoo score --algo sac -f logs --scenario hover --episodes 5   # and --scenario gust
+#   (python -m rl_zoo3.train ... --gym-packages quadhover_env works too; add --num-threads 1 there:
+#   OMP_NUM_THREADS=1 alone gives torch 2 threads once the env starts numba, see agents/zoo.py)
 #
 # ppo.yml cannot be reused: SAC crashes on its n_epochs (tests/test_rl_zoo.py checks every key here
-# against SAC's signature). On rl-zoo's defaults (1 env, 256x256 nets, one gradient step per env step)
-# SAC ran 15-20 env-steps/s on this shared 2-core machine: 100 k steps would take ~1.5 h.
-# Here: 4 envs, 2 gradient steps per 4 env steps (0.5 per sample), 64x64 nets, lr 1e-3, tau 0.01,
-# entropy coefficient auto (it fell to ~0.01). Observations normalised, rewards not (they are in (0, 1]).
-# One setting, one seed (0), `hover`, 100 k steps, no tuning sweep (no time on the shared CPU):
-#   wall 65 min with ~7 other helpers' jobs (load average 7-23 on 2 cores; the process got ~7.5
-#   CPU-min), 47,500 gradient steps.
-#   training episodes (stochastic policy): mean length of the last 20 1749 of 2000 steps, return 798
-#                    (16 full-length episodes in all); the first 20 k steps crash within ~1 s.
-#   deterministic policy, `score`, 5 episodes (deterministic here):
-#                    hover: 0/5 crashed, return 1319 (of 2000), IAE 3.69 m s, rise 0.53 s, overshoot
-#                    20 %, then holds 0.18 m off the target (never within the 2 % settling band);
-#                    gust: 0/5 crashed, IAE 5.52 m s, gust peak deviation 0.19 m.
-#                    Untrained net: never leaves the ground (0 crashes, IAE 20.0 / 30.0 m s, return 244).
-#                    Fuzzy controller: 0 crashes, IAE 1.17 / 2.32 m s, return 1882, settles in 7.7 s.
-#                    So SAC learns to take off and hover without crashing in 100 k steps, but not yet
-#                    on the set point: more steps (n_timesteps) would be the next thing to try.
+# against SAC's signature). rl-zoo's defaults (1 env, 256x256 nets, one gradient step per env step)
+# crawl on this CPU. Here: 4 envs, 2 gradient steps per 4 env steps, 64x64 nets, tau 0.01, entropy
+# coefficient auto (it falls to ~0.01), learning rate 1e-3 annealed linearly to 0 (lin_1e-3).
+# Observations normalised, rewards not (they are in (0, 1]).
+#
+# Measured on one core of the 2-core machine (the other busy), seed 0, trained on `hover`, scored by
+# `agents.zoo score` (5 episodes; the deterministic policy flies the same flight on every seed):
+#   300 k steps (147.5 k gradient steps), 14.4 min wall, ~350 env-steps/s:
+#     hover: 0/5 crashed, IAE 1.80 m s (fuzzy controller 1.17), rise 0.68 s, no overshoot, but it
+#            holds 7.5 cm below the set point (never inside the 2 % band; fuzzy: 0.35 cm);
+#     gust:  0/5 crashed, IAE 2.55 m s (fuzzy 2.32), gust peak deviation 0.08 m (fuzzy 0.40).
+#   So SAC learns to fly, with a gust peak 1/5 of the fuzzy controller's, but does not reach
+#   the goal of settling on the set point: it stays 7.5 cm off. TD3 (td3.yml) does, in 200 k steps.
+#   What was tried (docs/ecosystem.md has the table): the earlier file (constant lr 1e-3, 100 k):
+#   0 crashes but 18 cm high, overshoot 20 % (IAE 3.69); the same for longer: 23 cm high at 150 k;
+#   target_entropy -12: 15 cm high at 150 k (the policy std at hover stayed 0.2-0.25); gamma 0.98
+#   on top of this file (300 k, 16 min): 0 crashes, IAE 1.59 / 2.34, but it wobbles (tilt RMS
+#   0.15 rad against 0.01) and wanders +-16 cm (steady error 8.1 cm, gust peak 0.21 m). The offset
+#   is not the exploration noise: flown with its noise the policy holds the same offset (-7.0 cm).
+#   One seed: another may differ.
 QuadHover-v0:
   n_envs: 4
-  n_timesteps: !!float 1e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=False)"
-  learning_rate: !!float 1e-3
+  learning_rate: lin_1e-3
   buffer_size: 300000
   batch_size: 256
   learning_starts: 5000
