@@ -54,6 +54,7 @@ def run_zoo_script(script: str, args: Sequence[str]) -> None:
     _require_rl_zoo3()
     import quadhover_env  # noqa: F401  (registers QuadHover-v0)
 
+    keep_torch_threads()
     module = ZOO_SCRIPTS[script]
     saved = sys.argv
     sys.argv = [module, *args]
@@ -61,6 +62,24 @@ def run_zoo_script(script: str, args: Sequence[str]) -> None:
         runpy.run_module(module, run_name="__main__", alter_sys=True)
     finally:
         sys.argv = saved
+
+
+def keep_torch_threads() -> None:
+    """Start numba's thread pool now, then pin torch to the thread count it had.
+
+    torch, unless ``torch.set_num_threads`` was called, uses OpenMP's thread count, and starting
+    numba's OpenMP layer (the env's first ``numba.get_num_threads()``, when it is made) raises that to
+    ``NUMBA_NUM_THREADS`` (the number of cores): under ``OMP_NUM_THREADS=1`` rl-zoo3 (which calls
+    ``set_num_threads`` only with ``--num-threads``) trained with 2 torch threads, and on this 2-core
+    machine with the other core busy a 64x64 SAC gradient step took 25-70 ms instead of ~1 ms. Once
+    started here, before the script makes its envs, the pool is not started again.
+    """
+    import numba
+    import torch
+
+    threads = torch.get_num_threads()
+    numba.get_num_threads()  # starts the threading layer (once per process)
+    torch.set_num_threads(threads)
 
 
 def has_rl_zoo3() -> bool:
@@ -219,6 +238,7 @@ def _score_main(argv: Sequence[str]) -> int:
     p.add_argument("--out", default=None, help="write the full summary here as JSON")
     a = p.parse_args(argv)
     _require_rl_zoo3()
+    keep_torch_threads()
     summary = score_run(a.algo, a.folder, a.scenario, a.episodes, a.seed, a.exp_id, a.checkpoint, a.untrained)
     line = "  ".join(f"{k}={summary[k].get('mean', float('nan')):.4g}" for k in SCORE_METRICS)
     print(f"{a.algo} {a.scenario} ({a.episodes} episodes): {line}")
