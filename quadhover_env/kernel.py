@@ -298,9 +298,16 @@ def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_
 
 
 def parallel_chunks(num_envs: int, num_threads: int | None) -> int:
-    """Blocks to split a batch into: 1 (serial) below PARALLEL_MIN_ENVS or with one thread."""
+    """Blocks to split a batch into: 1 (serial) below PARALLEL_MIN_ENVS or with one thread.
+
+    A small batch does not ask numba for its thread count: that starts numba's threading layer
+    (OpenMP here), which raises OpenMP's thread count to the core count, and torch, unless told
+    otherwise, follows it, so a client relying on ``OMP_NUM_THREADS=1`` got 2 torch threads (25-70x
+    slower SAC gradient steps with the other core busy, measured)."""
+    if num_envs < PARALLEL_MIN_ENVS:
+        return 1
     threads = numba.get_num_threads() if num_threads is None else int(num_threads)
-    return max(1, min(threads, numba.config.NUMBA_NUM_THREADS)) if num_envs >= PARALLEL_MIN_ENVS else 1
+    return max(1, min(threads, numba.config.NUMBA_NUM_THREADS))
 
 
 @_jit

@@ -322,3 +322,20 @@ def test_same_step_autoreset_info_describes_the_new_episode():
     np.testing.assert_array_equal(info["time"], [0.0, 0.0])
     np.testing.assert_allclose(info["final_info"]["time"], [0.03, 0.03])
     assert (info["final_info"]["altitude"] > 0.5).all()
+
+
+def test_small_envs_leave_torch_at_omp_num_threads():
+    """Making and stepping single and small batched envs must not start numba's threading layer: it
+    raised OpenMP's thread count to the core count, and torch followed (OMP_NUM_THREADS=1 -> 2 threads)."""
+    import os
+
+    code = ("import torch, numpy as np, gymnasium as gym, quadhover_env\n"
+            "from quadhover_env import QuadHoverVectorEnv\n"
+            "env = gym.make('QuadHover-v0', scenario='turbulence'); env.reset(seed=0); env.step(np.zeros(4, np.float32))\n"
+            "venv = QuadHoverVectorEnv(8, 'turbulence', frame_skip=2); venv.reset(seed=0)\n"
+            "venv.step(np.zeros((8, 4), np.float32))\n"
+            "print('torch threads', torch.get_num_threads())\n")
+    env = dict(os.environ, OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="2")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("torch threads 1")
