@@ -224,6 +224,73 @@ def _measure_row(i, obs, sensor, bias, key, counter, noise):
 def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
                 steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
     """Every stage for one vehicle before the next (its data stays in L1; a pass per stage over
+    4096 vehicles re-reads ~2 MB each time). One control period: ``frame_skip`` 1.
+
+    :func:`_frames_range` is the same stages for F periods in a row; it is a separate function
+    because folding the period loop into this one slowed the realistic vehicle ~35 % at frame skip 1
+    (benchmarks/bench_env.py --vehicles, A/B against the single-period kernel)."""
+    h = dt / substeps
+    k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    noise = np.empty(12)
+    w_change = weights[RW.ACTION_RATE]
+    for i in range(lo, hi):
+        effort, change = _command_row(i, action, prm, hover_action, steps, delay, line, command, last,
+                                      w_change != 0.0)
+        impact = _integrate_row(i, state, command, motor, wind, prm, h, substeps, k1, k2, k3, k4, tmp)
+        _observe_row(i, state, target, obs)
+        o = obs[i]
+        rew[i] = _hover_reward(
+            o[O.EX], o[O.EY], o[O.EZ], o[O.PHI], o[O.THETA], o[O.PSI],
+            o[O.VX], o[O.VY], o[O.VZ], o[O.P], o[O.Q], o[O.R], effort, change, w_change, weights[RW.EFFORT],
+            weights[RW.POSITION_L1], weights[RW.POSITION], weights[RW.TILT], weights[RW.YAW], weights[RW.VELOCITY],
+            weights[RW.RATE],
+        )
+        code[i] = end_code(state[i], target[i], impact)
+        if sensing[i]:
+            _measure_row(i, obs, sensor, bias, keys[i], np.uint64(steps[i] + 1), noise)
+        if code[i] == _NON_FINITE:
+            _finite_row(i, obs)
+            rew[i] = 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+         steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
+    """One control step for N vehicles (the stages of the module docstring), in place.
+
+    Inputs: ``action`` (N, 4) finite (checked by the caller), ``wind`` (N, 3), ``target`` (N, 3),
+    ``prm`` (N, N_PARAMS), ``hover_action`` (N,), ``steps`` (N,) steps since each episode start,
+    ``delay`` (N,) int, ``sensing`` (N,) bool (sensor model on), ``sensor`` (N, 4) noise stds by
+    :class:`~quadhover_env.vehicle.SN`, ``bias`` (N, 12), ``keys`` (N,) uint64 noise keys,
+    ``last`` (N, 4) the previous clipped actions (updated in place; only if the ``action_rate``
+    weight is not 0), ``weights`` the reward weights (:meth:`~quadhover_env.reward.RewardWeights.as_array`).
+    State, written in place: ``state`` (N, 12), ``motor`` (N, 4) actual rotor speeds, ``line``
+    (N, L, 4) delay lines. Outputs: ``obs`` (N, 12) float32 (measured), ``rew`` (N,) (from the true
+    state), ``code`` (N,) int, ``command`` (N, 4) the commands that reached the motors.
+    """
+    _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
+                motor, steps, delay, line, command, sensing, sensor, bias, keys, last, weights)
+
+
+PARALLEL_MIN_ENVS = 1024
+"""Batches at least this large use :func:`step_parallel` (unless ``num_threads=1``)."""
+
+
+@numba.njit(cache=True, error_model="numpy", parallel=True)
+def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+                  steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
+    """:func:`step` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
+    n = state.shape[0]
+    for c in numba.prange(chunks):
+        _step_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
+                    hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys,
+                    last, weights)
+
+
+@_jit
+def _frames_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+                steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
+    """Every stage for one vehicle before the next (its data stays in L1; a pass per stage over
     4096 vehicles re-reads ~2 MB each time), for each of the ``wind.shape[0]`` control periods of
     the step in turn, until the vehicle's episode ends; its reward is the mean over the periods flown."""
     h = dt / substeps
@@ -261,9 +328,9 @@ def _step_range(lo, hi, state, action, wind, target, prm, dt, substeps, hover_ac
 
 
 @numba.njit(cache=True, error_model="numpy")
-def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+def step_frames(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
          steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
-    """One step of N vehicles: F control periods (``wind`` (F, N, 3), F = the env's ``frame_skip``) under
+    """One step of N vehicles at ``frame_skip`` F > 1 (:func:`step` is F = 1): F control periods (``wind`` (F, N, 3), F = the env's ``frame_skip``) under
     the held ``action``, each period the stages of the module docstring, in place.
 
     Inputs: ``action`` (N, 4) finite (checked by the caller), ``wind`` (F, N, 3) the wind of each
@@ -278,21 +345,17 @@ def step(state, action, wind, target, prm, dt, substeps, hover_action, obs, rew,
     periods flown), ``code`` (N,) int (of the last period flown: a vehicle stops at the period whose
     code is not 0), ``command`` (N, 4) the commands that reached the motors.
     """
-    _step_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
+    _frames_range(0, state.shape[0], state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code,
                 motor, steps, delay, line, command, sensing, sensor, bias, keys, last, weights)
 
 
-PARALLEL_MIN_ENVS = 1024
-"""Batches at least this large use :func:`step_parallel` (unless ``num_threads=1``)."""
-
-
 @numba.njit(cache=True, error_model="numpy", parallel=True)
-def step_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
+def step_frames_parallel(chunks, state, action, wind, target, prm, dt, substeps, hover_action, obs, rew, code, motor,
                   steps, delay, line, command, sensing, sensor, bias, keys, last, weights):
-    """:func:`step` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
+    """:func:`step_frames` with the vehicles split into ``chunks`` blocks on numba's threads (same results)."""
     n = state.shape[0]
     for c in numba.prange(chunks):
-        _step_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
+        _frames_range(c * n // chunks, (c + 1) * n // chunks, state, action, wind, target, prm, dt, substeps,
                     hover_action, obs, rew, code, motor, steps, delay, line, command, sensing, sensor, bias, keys,
                     last, weights)
 

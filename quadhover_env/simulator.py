@@ -177,7 +177,7 @@ class HoverSimulator:
         """(N,) the reward of the last step: the mean of its control periods' rewards."""
         self.code = np.zeros(n, dtype=np.int64)
         """(N,) the episode-end code of the last step (0: flying on)."""
-        self._frame_winds = np.zeros((self.frame_skip, n, 3))  # the wind of each period of a step
+        self._frame_winds = np.zeros((self.frame_skip, n, 3)) if self.frame_skip > 1 else None  # each period's wind
         self._rows = np.arange(n)
         if num_threads is not None and (isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer))
                                         or num_threads < 1):
@@ -295,30 +295,48 @@ class HoverSimulator:
         """Advance every vehicle by ``frame_skip`` control periods under ``action`` (held), or until its
         episode ends in one of them (one kernel call); results land in ``obs``, ``reward`` (the mean over
         the periods flown), ``code``; ``wind`` is the wind of each vehicle's last period flown."""
+        if self.frame_skip == 1:
+            if not self.mixed:
+                self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
+            else:
+                for rows, process in self._blowing:
+                    self.wind[rows] = process.velocity(self.steps[rows] * self.dt)
+            args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
+                    self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
+                    self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
+                    self._last_action, self._weights)
+            if self.chunks > 1:
+                kernel.step_parallel(self.chunks, *args)
+            else:
+                kernel.step(*args)
+            self.steps += 1
+        else:
+            self._step_frames(action)
+        if self.action_history:
+            self.history[:, 1:] = self.history[:, :-1]
+            self.history[:, 0] = np.clip(action, -1.0, 1.0)
+
+    def _step_frames(self, action: np.ndarray) -> None:
+        """``frame_skip`` > 1: every period's wind up front (it does not depend on the vehicle), then one
+        :func:`~quadhover_env.kernel.step_frames` call, which also advances ``steps``."""
         winds = self._frame_winds
-        for j in range(self.frame_skip):  # the wind does not depend on the vehicle: all periods' up front
+        for j in range(self.frame_skip):
             t = (self.steps + j) * self.dt if j else self.steps * self.dt
             if not self.mixed:
                 winds[j] = self._wind_process.velocity(t)
             else:
                 for rows, process in self._blowing:
                     winds[j, rows] = process.velocity(t[rows])
-        before = self.steps.copy() if self.frame_skip > 1 else None
+        before = self.steps.copy()
         args = (self.state, action, winds, self.target, self.prm, self.dt, self.substeps,
                 self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
                 self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
                 self._last_action, self._weights)
         if self.chunks > 1:
-            kernel.step_parallel(self.chunks, *args)
+            kernel.step_frames_parallel(self.chunks, *args)
         else:
-            kernel.step(*args)
-        if before is None:
-            self.wind[:] = winds[0]
-        else:
-            self.wind[:] = winds[self.steps - before - 1, self._rows]
-        if self.action_history:
-            self.history[:, 1:] = self.history[:, :-1]
-            self.history[:, 0] = np.clip(action, -1.0, 1.0)
+            kernel.step_frames(*args)
+        self.wind[:] = winds[self.steps - before - 1, self._rows]
 
 
 def check_action(action, num_envs: int | None) -> np.ndarray:
