@@ -301,10 +301,7 @@ class HoverSimulator:
             else:
                 for rows, process in self._blowing:
                     self.wind[rows] = process.velocity(self.steps[rows] * self.dt)
-            args = (self.state, action, self.wind, self.target, self.prm, self.dt, self.substeps,
-                    self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
-                    self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-                    self._last_action, self._weights)
+            args = self._kernel_args(action, self.wind)
             if self.chunks > 1:
                 kernel.step_parallel(self.chunks, *args)
             else:
@@ -315,6 +312,13 @@ class HoverSimulator:
         if self.action_history:
             self.history[:, 1:] = self.history[:, :-1]
             self.history[:, 0] = np.clip(action, -1.0, 1.0)
+
+    def _kernel_args(self, action: np.ndarray, wind: np.ndarray) -> tuple:
+        """The arguments of :func:`~quadhover_env.kernel.step` / ``step_frames`` after ``chunks``."""
+        return (self.state, action, wind, self.target, self.prm, self.dt, self.substeps,
+                self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
+                self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
+                self._last_action, self._weights)
 
     def _step_frames(self, action: np.ndarray) -> None:
         """``frame_skip`` > 1: every period's wind up front (it does not depend on the vehicle), then one
@@ -328,10 +332,7 @@ class HoverSimulator:
                 for rows, process in self._blowing:
                     winds[j, rows] = process.velocity(t[rows])
         before = self.steps.copy()
-        args = (self.state, action, winds, self.target, self.prm, self.dt, self.substeps,
-                self.hover_action, self.obs, self.reward, self.code, self.rotor_speeds,
-                self.steps, self.delay, self.line, self.command, self.sensing, self.sensor, self.bias, self.keys,
-                self._last_action, self._weights)
+        args = self._kernel_args(action, winds)
         if self.chunks > 1:
             kernel.step_frames_parallel(self.chunks, *args)
         else:
