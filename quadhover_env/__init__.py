@@ -26,7 +26,8 @@ from .randomization import RANDOMIZATIONS, Randomization, Range, get_randomizati
 from .reward import RewardWeights
 from .scenarios import SCENARIOS, Scenario, get_scenario
 from .state import N_STATE, S
-from .vehicle import VEHICLES, RotorAero, SensorNoise, Vehicle, get_vehicle
+from .presets import VEHICLES, get_vehicle
+from .vehicle import RotorAero, SensorNoise, Vehicle
 
 __version__ = "0.1.0"
 ENV_ID = "QuadHover-v0"

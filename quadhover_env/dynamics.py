@@ -47,8 +47,9 @@ import numpy as np
 from .params import QuadParams
 from .state import N_ROTORS, N_STATE, S
 
-__all__ = ["rotor_wrench", "air_drag", "attitude_trig", "rigid_body_rates", "rigid_body_rates_trig", "motor_response",
-           "rotor_aero_wrench", "rotor_aero_wrench_trig", "state_derivative", "rk4_step"]
+__all__ = ["rotor_wrench", "rotor_arms", "thrust_wrench", "mixer_matrix", "air_drag", "attitude_trig",
+           "rigid_body_rates", "rigid_body_rates_trig", "motor_response", "rotor_aero_wrench", "rotor_aero_wrench_trig",
+           "state_derivative", "rk4_step"]
 
 
 def rotor_wrench(w1, w2, w3, w4, b, d, k):
@@ -59,6 +60,46 @@ def rotor_wrench(w1, w2, w3, w4, b, d, k):
     tau_y = d * b * (s4 - s2)  # (8)
     tau_z = k * (s1 - s2 + s3 - s4)  # (9)
     return thrust, tau_x, tau_y, tau_z
+
+
+def rotor_arms(d, layout_x):
+    """Body positions (rx1..rx4, ry1..ry4) of the four rotors, m: the ``+`` layout (``layout_x`` 0)
+    1 left (0, -d), 2 rear (-d, 0), 3 right (0, d), 4 front (d, 0); the ``x`` layout (``layout_x`` 1)
+    the same turned 45 degrees nose-left, 1 rear-left (-c, -c), 2 rear-right (-c, c), 3 front-right
+    (c, c), 4 front-left (c, -c), c = d / sqrt(2). The spin directions stay with the numbers (1 and 3
+    counter-clockwise seen from above), so the Crazyflie's motors M1 (front-right, CCW), M2
+    (rear-right, CW), M3 (rear-left, CCW), M4 (front-left, CW) are rotors 3, 2, 1, 4."""
+    if layout_x:
+        c = d * 0.7071067811865476
+        return -c, -c, c, c, -c, c, c, -c
+    return 0.0, -d, 0.0, d, -d, 0.0, d, 0.0
+
+
+def thrust_wrench(f1, f2, f3, f4, s1, s2, s3, s4, arms, k):
+    """Total thrust and body torques from the rotor thrusts f_i (N, along -z_b) at the body positions
+    ``arms`` (:func:`rotor_arms`) and the squared speeds s_i (the yaw reaction k s_i):
+    T = sum f_i, tau_x = -sum ry_i f_i, tau_y = sum rx_i f_i, tau_z = k (s1 - s2 + s3 - s4).
+    With f_i = b s_i and the ``+`` layout this is eqs (6)-(9) (:func:`rotor_wrench`, which the
+    paper's vehicle keeps, for its bit-exact arithmetic)."""
+    rx1, rx2, rx3, rx4, ry1, ry2, ry3, ry4 = arms
+    thrust = f1 + f2 + f3 + f4
+    tau_x = -(ry1 * f1 + ry2 * f2 + ry3 * f3 + ry4 * f4)
+    tau_y = rx1 * f1 + rx2 * f2 + rx3 * f3 + rx4 * f4
+    tau_z = k * (s1 - s2 + s3 - s4)
+    return thrust, tau_x, tau_y, tau_z
+
+
+def mixer_matrix(params: QuadParams) -> np.ndarray:
+    """The 4x4 matrix A with (T, tau_x, tau_y, tau_z) = A @ (w1^2, w2^2, w3^2, w4^2) for the vehicle's
+    layout (what a controller inverts to allocate a wrench to its rotors)."""
+    rx1, rx2, rx3, rx4, ry1, ry2, ry3, ry4 = rotor_arms(params.d, params.layout == "x")
+    b, k = params.b, params.k
+    return np.array([
+        [b, b, b, b],
+        [-b * ry1, -b * ry2, -b * ry3, -b * ry4],
+        [b * rx1, b * rx2, b * rx3, b * rx4],
+        [k, -k, k, -k],
+    ])
 
 
 def air_drag(vx, vy, vz, wind_x, wind_y, wind_z, cx, cy, cz):

@@ -30,7 +30,8 @@ from .randomization import RANDOMIZATIONS, Randomization, get_randomization
 from .reward import RewardWeights, reward_weights as resolve_reward_weights
 from .scenarios import SCENARIOS, Scenario, get_scenario
 from .validation import check_int
-from .vehicle import VEHICLES, Vehicle, get_vehicle
+from .presets import VEHICLES, get_vehicle
+from .vehicle import Vehicle
 
 __all__ = ["EnvOptions", "ROLES", "MAX_ACTION_HISTORY", "MAX_FRAME_SKIP", "MAX_SUBSTEPS", "SUBSTEPS",
            "policy_options"]

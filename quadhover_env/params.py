@@ -14,6 +14,9 @@ import numpy as np
 
 from .validation import is_real
 
+LAYOUTS = ("+", "x")
+"""The rotor layouts (:attr:`QuadParams.layout`); a description row holds the index (0: ``+``, 1: ``x``)."""
+
 PAPER_OMEGA_MAX = math.sqrt(4.34 * 9.81 / (4.0 * 1.2953e-5)) + 1000.0
 """The paper vehicle's motor speed limit, rad/s: its hover speed (906.49 rad/s) + 1000 rad/s, the
 range of the paper's fuzzy outputs. The default ``QuadParams.omega_max``; a property of the motor, so
@@ -50,14 +53,28 @@ class QuadParams:
     vehicle's own hover speed + 1000 rad/s, recomputed from ``m``, ``g`` and ``b``."""
     motor_tau: float = 0.0
     """Motor time constant, s: each rotor speed follows its command through the first-order lag
-    tau omega' = omega_cmd - omega. 0 means instant motors (the paper's model)."""
+    tau omega' = omega_cmd - omega. 0 means instant motors (the paper's model). With
+    ``motor_tau_down`` set, this is the spin-up constant (a command above the rotor's speed)."""
+    motor_tau_down: float | None = None
+    """Spin-down time constant, s (a command below the rotor's speed): real rotors brake on drag
+    alone and slow down more slowly than they speed up. ``None``: the same as ``motor_tau``."""
+    rotor_radius: float = 0.165
+    """Rotor (propeller) radius, m: the length scale of the ground effect. Default: the 0.165 m of
+    Corke's ``mdl_quadrotor``, the vehicle class the paper flew."""
+    layout: str = "+"
+    """Rotor layout: ``"+"`` (the paper's: rotors on the body axes, 1 left, 2 rear, 3 right, 4 front)
+    or ``"x"`` (the Crazyflie's: the same rotors turned 45 degrees nose-left, 1 rear-left, 2
+    rear-right, 3 front-right, 4 front-left; each at ``d`` from the centre, d / sqrt(2) along each
+    body axis). See :mod:`quadhover_env.dynamics`."""
 
     def __post_init__(self) -> None:
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"QuadParams.layout must be one of {', '.join(map(repr, LAYOUTS))}, got {self.layout!r}")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "omega_max" and value is None:
+            if f.name == "layout" or (f.name in ("omega_max", "motor_tau_down") and value is None):
                 continue
-            if f.name in ("drag_xy", "drag_z", "motor_tau"):
+            if f.name in ("drag_xy", "drag_z", "motor_tau", "motor_tau_down"):
                 if not (is_real(value) and math.isfinite(value) and value >= 0):
                     raise ValueError(f"QuadParams.{f.name} must be a finite number >= 0, got {value!r}")
                 continue
@@ -107,6 +124,11 @@ class QuadParams:
     def inertia(self) -> np.ndarray:
         """Diagonal inertia matrix J, kg.m^2."""
         return np.diag([self.Ix, self.Iy, self.Iz])
+
+    @property
+    def spin_down_tau(self) -> float:
+        """The spin-down time constant in effect, s (``motor_tau_down``, else ``motor_tau``)."""
+        return self.motor_tau if self.motor_tau_down is None else float(self.motor_tau_down)
 
     @property
     def thrust_to_weight(self) -> float:

@@ -31,7 +31,7 @@ __all__ = ["Range", "Randomization", "RANDOMIZATIONS", "FIELDS", "get_randomizat
 
 _COLUMN = {k: j for j, k in enumerate(DESCRIPTION_KEYS)}
 _INERTIA_COLUMNS = [_COLUMN[k] for k in ("Ix", "Iy", "Iz")]
-_NOISE_COLUMNS = [j for k, j in _COLUMN.items() if k.startswith("noise_")]
+_NOISE_COLUMNS = [j for k, j in _COLUMN.items() if k.startswith("noise_") and not k.startswith("noise_tau_")]
 _PARAM_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau")
 _AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height")
 FIELDS = (*_PARAM_FIELDS, "inertia", *_AERO_FIELDS, "delay_steps", "noise")

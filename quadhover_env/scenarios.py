@@ -26,7 +26,8 @@ from .params import QuadParams
 from .spaces import POSITION_LIMIT, TILT_LIMIT
 from .state import N_STATE, S
 from .validation import check_real, is_real
-from .vehicle import Vehicle, get_vehicle
+from .presets import get_vehicle
+from .vehicle import Vehicle
 from .wind import DrydenTurbulence, NoWind, OneMinusCosineGust, StepGust, WindModel, gust_window
 
 DT = 0.01
@@ -158,7 +159,7 @@ class Scenario:
 
     def apply(self, params: QuadParams) -> QuadParams:
         """``params`` with this scenario's overrides."""
-        return dataclasses.replace(params, **dict(self.param_overrides)) if self.param_overrides else params
+        return dataclasses.replace(params, **dict(self.param_overrides)) if self.param_overrides else params  # type: ignore[arg-type]
 
     def resolve_vehicle(self, vehicle: str | Vehicle | None = None, params: QuadParams | None = None) -> Vehicle:
         """The vehicle an env flies: ``vehicle`` (else this scenario's, else ``"ideal"``), its ``params``

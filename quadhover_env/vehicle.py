@@ -14,7 +14,8 @@ Perturb a vehicle with ``dataclasses.replace``::
     slow = replace(VEHICLES["realistic"], delay_steps=5)
     heavy = replace(VEHICLES["ideal"], params=replace(VEHICLES["ideal"].params, m=5.2))
 
-The ``realistic`` preset and the sources of its numbers are in :data:`REALISTIC` (and docs/physics.md).
+The named vehicles (``VEHICLES``: ``ideal``, ``realistic``, ``crazyflie``) and the sources of their
+numbers are in :mod:`quadhover_env.presets` (and docs/physics.md).
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ from enum import IntEnum
 
 import numpy as np
 
-from .params import QuadParams
+from .params import LAYOUTS, QuadParams
 
-__all__ = ["SensorNoise", "RotorAero", "Vehicle", "VEHICLES", "get_vehicle", "N_SENSOR", "SN", "DESCRIPTION_KEYS", "P"]
+__all__ = ["SensorNoise", "RotorAero", "Vehicle", "MIN_THRUST_TO_WEIGHT", "N_SENSOR", "SN", "DESCRIPTION_KEYS", "P"]
 
 
 def _check_nonneg(owner: str, obj) -> None:
@@ -41,8 +42,8 @@ def _check_nonneg(owner: str, obj) -> None:
 
 
 class SN(IntEnum):
-    """The sensor model's observation groups (3 entries each), in the order of its noise and bias columns
-    (``P.noise_position + SN.ANGLE`` is the angle noise column of a description row)."""
+    """The sensor model's observation groups (3 entries each), in the order of its noise, bias and
+    correlation-time columns (``P.noise_position + SN.ANGLE`` is the angle noise column of a description row)."""
 
     POSITION = 0
     ANGLE = 1
@@ -52,11 +53,14 @@ class SN(IntEnum):
 
 @dataclass(frozen=True)
 class SensorNoise:
-    """What the policy measures: the true observation + a constant bias per episode + white Gaussian noise.
+    """What the policy measures: the true observation + a constant bias per episode + Gaussian noise.
 
     Standard deviations per observation group, applied to each component of the group. The noise of
-    each control step and the bias of each episode come from the episode's seed stream; the
-    scorecard, the reward and ``info`` use the true state.
+    a group with correlation time ``tau_*`` > 0 is first-order Gauss-Markov (a state estimate's
+    errors wander rather than jump): n_k = a n_(k-1) + sqrt(1 - a^2) std w_k, a = exp(-dt / tau),
+    n_0 = std w_0 (stationary from the start, so its std is ``std`` at every step); ``tau`` 0 is
+    white noise, n_k = std w_k. The w_k and each episode's bias come from the episode's seed
+    stream; the scorecard, the reward and ``info`` use the true state.
     """
 
     position: float = 0.0
@@ -75,6 +79,14 @@ class SensorNoise:
     """Std of the per-episode constant velocity bias, m/s."""
     bias_rate: float = 0.0
     """Std of the per-episode constant gyro bias, rad/s."""
+    tau_position: float = 0.0
+    """Correlation time of the position noise, s (0: white)."""
+    tau_angle: float = 0.0
+    """Correlation time of the attitude noise, s (0: white)."""
+    tau_velocity: float = 0.0
+    """Correlation time of the velocity noise, s (0: white)."""
+    tau_rate: float = 0.0
+    """Correlation time of the gyro noise, s (0: white)."""
 
     def __post_init__(self) -> None:
         _check_nonneg("SensorNoise", self)
@@ -82,19 +94,21 @@ class SensorNoise:
     @property
     def active(self) -> bool:
         """True if the measurement differs from the true observation."""
-        return any(getattr(self, f.name) > 0 for f in dataclasses.fields(self))
+        return any(getattr(self, f.name) > 0 for f in dataclasses.fields(self) if not f.name.startswith("tau_"))
 
     def scaled(self, factor: float) -> SensorNoise:
-        """Every standard deviation multiplied by ``factor``."""
-        return SensorNoise(*(getattr(self, f.name) * factor for f in dataclasses.fields(self)))
+        """Every standard deviation multiplied by ``factor`` (the correlation times kept)."""
+        return SensorNoise(*(getattr(self, f.name) * (1.0 if f.name.startswith("tau_") else factor)
+                             for f in dataclasses.fields(self)))
 
 
 @dataclass(frozen=True)
 class RotorAero:
-    """Coefficients of the rotor drag (H force) and blade-flapping moment, RotorPy's names.
+    """Airframe aerodynamics beyond the paper's linear drag: rotor drag (H force) and blade flapping
+    (RotorPy's names), translational lift and the frame's quadratic (parasitic) drag.
 
-    See :func:`quadhover_env.dynamics.rotor_aero_wrench` for the equations. All 0 (the paper's
-    vehicle): wind acts only through the linear drag at the centre of mass.
+    See :func:`quadhover_env.dynamics.rotor_aero_wrench` and :mod:`quadhover_env.aero` for the
+    equations. All 0 (the paper's vehicle): wind acts only through the linear drag at the centre of mass.
     """
 
     k_d: float = 0.0
@@ -102,21 +116,46 @@ class RotorAero:
     k_z: float = 0.0
     """Axial (induced-inflow) rotor drag coefficient, same unit."""
     k_flap: float = 0.0
-    """Blade-flapping moment coefficient, N.m per (rad/s x m/s)."""
+    """Blade-flapping moment coefficient, N.m per (rad/s x m/s): a moment besides that of the H force
+    at the hub (a hinge offset or a stiff hub); 0 when the flapping is modelled as the H force alone."""
     hub_height: float = 0.0
     """Height of the rotor plane above the centre of mass, m (the lever arm of the H force)."""
+    frame_drag_xy: float = 0.0
+    """Quadratic parasitic drag of the frame along body x and y, N per (m/s)^2: D = -|v| c v, body airspeed v."""
+    frame_drag_z: float = 0.0
+    """Quadratic parasitic drag of the frame along body z, N per (m/s)^2."""
+    k_h: float = 0.0
+    """Translational lift coefficient, N per (m/s)^2 of in-plane hub airspeed, per rotor (RotorPy's k_h)."""
 
     def __post_init__(self) -> None:
         _check_nonneg("RotorAero", self)
 
     @property
     def active(self) -> bool:
-        return self.k_d > 0 or self.k_z > 0 or self.k_flap > 0
+        return any(getattr(self, f.name) > 0 for f in dataclasses.fields(self) if f.name != "hub_height")
+
+
+def _triple(owner: str, value) -> tuple[float, float, float]:
+    try:
+        out = tuple(float(v) for v in value)
+        ok = len(out) == 3 and all(math.isfinite(v) for v in out) and not isinstance(value, (str, bytes))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{owner} must be 3 finite numbers (body x, y, z), got {value!r}")
+    return out  # type: ignore[return-value]
+
+
+MIN_THRUST_TO_WEIGHT = 1.5
+"""The default floor on a vehicle's thrust-to-weight ratio (``Vehicle.min_thrust_to_weight`` and
+``Randomization.min_thrust_to_weight``): Learning-to-Fly's lowest; RotorPy's vehicles start at 1.44.
+Below it the motors saturate holding attitude and altitude together in a gust."""
 
 
 @dataclass(frozen=True)
 class Vehicle:
-    """One quadrotor: its parameters (incl. ``motor_tau``), actuation delay, sensors and rotor aerodynamics."""
+    """One quadrotor: its parameters (incl. motor constants and layout), actuation delay, sensors,
+    aerodynamics, ground effect and constant trim disturbances."""
 
     params: QuadParams = field(default_factory=QuadParams)
     """Rigid-body, rotor and motor constants."""
@@ -125,7 +164,17 @@ class Vehicle:
     sensor: SensorNoise = field(default_factory=SensorNoise)
     """Measurement noise and bias of the observation."""
     aero: RotorAero = field(default_factory=RotorAero)
-    """Rotor drag and flapping coefficients (the wind's moments on the airframe)."""
+    """Rotor drag, flapping, translational lift and frame drag (the wind's forces and moments on the airframe)."""
+    ground_effect: bool = False
+    """Each rotor's thrust grows near the ground (Cheeseman-Bennett, from ``params.rotor_radius`` and the
+    rotor's height; :func:`quadhover_env.aero.ground_effect_gain`)."""
+    trim_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """A constant body-frame force, N (a thrust line off the body axis, a mismatched motor)."""
+    trim_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """A constant body-frame torque, N.m (a centre-of-mass offset: tau = (c_y T, -c_x T, 0) for an
+    offset (c_x, c_y) at hover thrust T; mismatched motors)."""
+    min_thrust_to_weight: float = MIN_THRUST_TO_WEIGHT
+    """Refuse (ValueError) a vehicle whose maximum thrust over weight is below this (>= 1)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, QuadParams):
@@ -138,6 +187,28 @@ class Vehicle:
             raise ValueError(f"Vehicle.sensor must be a SensorNoise, got {self.sensor!r}")
         if not isinstance(self.aero, RotorAero):
             raise ValueError(f"Vehicle.aero must be a RotorAero, got {self.aero!r}")
+        if not isinstance(self.ground_effect, (bool, np.bool_)):
+            raise ValueError(f"Vehicle.ground_effect must be True or False, got {self.ground_effect!r}")
+        object.__setattr__(self, "ground_effect", bool(self.ground_effect))
+        object.__setattr__(self, "trim_force", _triple("Vehicle.trim_force", self.trim_force))
+        object.__setattr__(self, "trim_torque", _triple("Vehicle.trim_torque", self.trim_torque))
+        floor = self.min_thrust_to_weight
+        if not (isinstance(floor, numbers.Real) and not isinstance(floor, (bool, np.bool_)) and floor >= 1.0
+                and math.isfinite(floor)):
+            raise ValueError(f"Vehicle.min_thrust_to_weight must be a number >= 1, got {floor!r}")
+        object.__setattr__(self, "min_thrust_to_weight", float(floor))
+        tw = self.params.thrust_to_weight
+        if tw < floor:
+            raise ValueError(
+                f"Vehicle: thrust-to-weight {tw:.3f} is below min_thrust_to_weight {floor:g} (max thrust "
+                f"{4 * self.params.b * self.params.max_omega ** 2:.4g} N for a weight of {self.params.weight:.4g} N): "
+                "raise QuadParams.omega_max or b, or lower m; or pass Vehicle(min_thrust_to_weight=...) to fly it "
+                "anyway")
+
+    @property
+    def thrust_to_weight(self) -> float:
+        """Maximum total thrust over weight (what ``info["vehicle"]["thrust_to_weight"]`` reports)."""
+        return self.params.thrust_to_weight
 
     def as_array(self) -> np.ndarray:
         """The description as a float64 row, columns :class:`P`: the vehicle's one packed form, which
@@ -145,33 +216,56 @@ class Vehicle:
         return np.fromiter(self.describe().values(), dtype=np.float64, count=len(DESCRIPTION_KEYS))
 
     def describe(self) -> dict[str, float]:
-        """Flat {name: value} of every number of the vehicle (what ``info["vehicle"]`` reports)."""
-        out = {f.name: float(getattr(self.params, f.name)) for f in dataclasses.fields(self.params)
-               if f.name != "omega_max"}
-        out["omega_max"] = self.params.max_omega
+        """Flat {name: value} of every number of the vehicle (what ``info["vehicle"]`` reports).
+
+        ``motor_tau_down`` is the one in effect (``motor_tau`` if None), ``omega_max`` the motor limit
+        in effect, ``layout`` the index in :data:`~quadhover_env.params.LAYOUTS`, ``ground_effect`` 0 or 1.
+        """
+        p = self.params
+        out = {f.name: float(getattr(p, f.name)) for f in dataclasses.fields(p)
+               if f.name not in ("omega_max", "motor_tau_down", "layout")}
+        out["motor_tau_down"] = p.spin_down_tau
+        out["layout"] = float(LAYOUTS.index(p.layout))
+        out["omega_max"] = p.max_omega
         out["delay_steps"] = float(self.delay_steps)
+        out["ground_effect"] = float(self.ground_effect)
+        out.update({f"trim_force_{a}": v for a, v in zip("xyz", self.trim_force)})
+        out.update({f"trim_torque_{a}": v for a, v in zip("xyz", self.trim_torque)})
         out.update({f"noise_{f.name}": float(getattr(self.sensor, f.name)) for f in dataclasses.fields(self.sensor)})
         out.update({f.name: float(getattr(self.aero, f.name)) for f in dataclasses.fields(self.aero)})
+        out["min_thrust_to_weight"] = self.min_thrust_to_weight
         return out
 
     @classmethod
     def from_description(cls, row) -> Vehicle:
         """The vehicle of a :meth:`describe` row (a dict, or an array in :data:`DESCRIPTION_KEYS` order).
 
-        The motor limit comes back as the fixed number it resolved to (``omega_max`` is never None).
+        The motor limit comes back as the fixed number it resolved to (``omega_max`` is never None), a
+        ``motor_tau_down`` equal to ``motor_tau`` as None. A dict may lack keys added to the description
+        after it was written: they take their defaults.
         """
         if not isinstance(row, dict):
             row = dict(zip(DESCRIPTION_KEYS, (float(v) for v in row), strict=True))
-        params = QuadParams(**{f.name: row[f.name] for f in dataclasses.fields(QuadParams)})
+        row = {**_DEFAULT_DESCRIPTION, **row}
+        plain = [f.name for f in dataclasses.fields(QuadParams) if f.name not in ("motor_tau_down", "layout")]
+        tau_down = row["motor_tau_down"]
+        params = QuadParams(**{name: row[name] for name in plain},
+                            motor_tau_down=None if tau_down == row["motor_tau"] else tau_down,
+                            layout=LAYOUTS[int(row["layout"])])
         return cls(
             params=params,
             delay_steps=int(row["delay_steps"]),
             sensor=SensorNoise(**{f.name: row[f"noise_{f.name}"] for f in dataclasses.fields(SensorNoise)}),
             aero=RotorAero(**{f.name: row[f.name] for f in dataclasses.fields(RotorAero)}),
+            ground_effect=bool(row["ground_effect"]),
+            trim_force=tuple(row[f"trim_force_{a}"] for a in "xyz"),
+            trim_torque=tuple(row[f"trim_torque_{a}"] for a in "xyz"),
+            min_thrust_to_weight=row["min_thrust_to_weight"],
         )
 
 
-DESCRIPTION_KEYS: tuple[str, ...] = tuple(Vehicle().describe())
+_DEFAULT_DESCRIPTION = Vehicle().describe()
+DESCRIPTION_KEYS: tuple[str, ...] = tuple(_DEFAULT_DESCRIPTION)
 """The columns of a vehicle description (:meth:`Vehicle.describe`, ``info["vehicle"]``), in order."""
 
 class P(IntEnum):
@@ -189,70 +283,43 @@ class P(IntEnum):
     drag_xy = 8
     drag_z = 9
     motor_tau = 10
-    omega_max = 11
-    delay_steps = 12
-    noise_position = 13
-    noise_angle = 14
-    noise_velocity = 15
-    noise_rate = 16
-    noise_bias_position = 17
-    noise_bias_angle = 18
-    noise_bias_velocity = 19
-    noise_bias_rate = 20
-    k_d = 21
-    k_z = 22
-    k_flap = 23
-    hub_height = 24
+    rotor_radius = 11
+    motor_tau_down = 12
+    layout = 13
+    omega_max = 14
+    delay_steps = 15
+    ground_effect = 16
+    trim_force_x = 17
+    trim_force_y = 18
+    trim_force_z = 19
+    trim_torque_x = 20
+    trim_torque_y = 21
+    trim_torque_z = 22
+    noise_position = 23
+    noise_angle = 24
+    noise_velocity = 25
+    noise_rate = 26
+    noise_bias_position = 27
+    noise_bias_angle = 28
+    noise_bias_velocity = 29
+    noise_bias_rate = 30
+    noise_tau_position = 31
+    noise_tau_angle = 32
+    noise_tau_velocity = 33
+    noise_tau_rate = 34
+    k_d = 35
+    k_z = 36
+    k_flap = 37
+    hub_height = 38
+    frame_drag_xy = 39
+    frame_drag_z = 40
+    k_h = 41
+    min_thrust_to_weight = 42
 
 
 assert tuple(P.__members__) == DESCRIPTION_KEYS, "P must name the columns of Vehicle.describe(), in order"
 
 N_SENSOR = len(SN)
-assert [P.noise_position + s for s in SN] == [P.noise_position, P.noise_angle, P.noise_velocity, P.noise_rate]
-assert [P.noise_bias_position + s for s in SN] == [P.noise_bias_position, P.noise_bias_angle,
-                                                   P.noise_bias_velocity, P.noise_bias_rate]
-
-
-# ---- presets -----------------------------------------------------------------------------------
-_PAPER = QuadParams()
-_REALISTIC_MOTOR_TAU = 0.05
-_REALISTIC_K_D = 1.6e-4
-_REALISTIC_ROTOR_SHARE = 4.0 * _PAPER.hover_omega * _REALISTIC_K_D  # N per m/s carried by rotor drag at hover
-
-REALISTIC = Vehicle(
-    params=dataclasses.replace(_PAPER, motor_tau=_REALISTIC_MOTOR_TAU,
-                               drag_xy=_PAPER.drag_xy - _REALISTIC_ROTOR_SHARE),
-    delay_steps=2,
-    sensor=SensorNoise(position=0.01, angle=math.radians(0.5), velocity=0.05, rate=0.05,
-                       bias_angle=math.radians(0.5)),
-    aero=RotorAero(k_d=_REALISTIC_K_D, k_z=0.0, k_flap=6e-6, hub_height=0.05),
-)
-"""The paper's 4.34 kg vehicle with the imperfections of a real one (docs/physics.md, "The realistic vehicle").
-
-* ``motor_tau`` 50 ms: PX4's SIH simulator default ``SIH_T_TAU`` = 0.05 s (RotorPy's
-  ``px4_sihsim_quadx_params``); RotorPy's Crazyflie uses 72 ms; real motors span 20-150 ms.
-* ``delay_steps`` 2 (20 ms): estimator + radio/bus latency of a typical flight stack.
-* sensor noise 1 cm, 0.5 deg, 5 cm/s, 0.05 rad/s (a motion-capture or VIO estimate and a MEMS gyro)
-  and a 0.5 deg attitude bias per episode (IMU mounting misalignment).
-* rotor drag k_d = 1.6e-4 N/(rad/s m/s) per rotor, between RotorPy's Crazyflie and Hummingbird per
-  kg of vehicle; at hover it carries 0.58 N/(m/s) of the paper's 1.0 N/(m/s) linear drag, so
-  ``drag_xy`` is lowered by that much and the total horizontal drag at hover is unchanged.
-* blade flapping k_flap = 6e-6 N.m/(rad/s m/s) and hub 5 cm above the centre of mass: our estimate
-  (a disc tilt of ~0.01 rad per m/s of airspeed, Mahony, Kumar and Corke, IEEE RAM 2012, times
-  thrust x hub height); with rotor drag at the hub it gives a 0.05 N.m pitching moment per m/s of
-  horizontal wind, which in moderate Dryden turbulence (sigma ~ 1.3 m/s) tilts the airframe.
-"""
-
-VEHICLES: dict[str, Vehicle] = {"ideal": Vehicle(), "realistic": REALISTIC}
-"""Named vehicles: ``ideal`` (default; the paper's model) and ``realistic``."""
-
-
-def get_vehicle(vehicle: str | Vehicle | None) -> Vehicle:
-    """Look a vehicle up by name (``None`` is ``"ideal"``), or pass a :class:`Vehicle` through."""
-    if vehicle is None:
-        return VEHICLES["ideal"]
-    if isinstance(vehicle, Vehicle):
-        return vehicle
-    if isinstance(vehicle, str) and vehicle in VEHICLES:
-        return VEHICLES[vehicle]
-    raise ValueError(f"unknown vehicle {vehicle!r}; valid names: {', '.join(VEHICLES)} (or a Vehicle)")
+for _first in (P.noise_position, P.noise_bias_position, P.noise_tau_position):
+    assert [_first + s for s in SN] == [_first + k for k in range(N_SENSOR)]
+assert P.noise_bias_position == P.noise_position + N_SENSOR and P.noise_tau_position == P.noise_bias_position + N_SENSOR

@@ -121,7 +121,7 @@ class Perturbation:
                 elif c.field in _PARAM_FIELDS or c.field == "inertia":
                     fields = ("Ix", "Iy", "Iz") if c.field == "inertia" else (c.field,)
                     new = {f: _apply(v.params, f, c, name) for f in fields}
-                    v = dataclasses.replace(v, params=dataclasses.replace(v.params, **new))
+                    v = dataclasses.replace(v, params=dataclasses.replace(v.params, **new))  # type: ignore[arg-type]
                 elif c.field in _AERO_FIELDS:
                     v = dataclasses.replace(v, aero=dataclasses.replace(v.aero, **{c.field: _apply(v.aero, c.field, c,
                                                                                                     name)}))
