@@ -12,7 +12,7 @@ import math
 from .params import QuadParams
 from .vehicle import RotorAero, SensorNoise, Vehicle
 
-__all__ = ["REALISTIC", "VEHICLES", "get_vehicle"]
+__all__ = ["REALISTIC", "CRAZYFLIE", "VEHICLES", "get_vehicle"]
 
 # ---- presets -----------------------------------------------------------------------------------
 _PAPER = QuadParams()
@@ -57,3 +57,17 @@ def get_vehicle(vehicle: str | Vehicle | None) -> Vehicle:
     if isinstance(vehicle, str) and vehicle in VEHICLES:
         return VEHICLES[vehicle]
     raise ValueError(f"unknown vehicle {vehicle!r}; valid names: {', '.join(VEHICLES)} (or a Vehicle)")
+
+
+# ---- the Crazyflie 2.x ------------------------------------------------------------------------------
+CRAZYFLIE = Vehicle(
+    params=QuadParams(
+        m=0.0319, d=0.046, b=1.9829e-8, k=1.9829e-8 * 0.005964552, Ix=16.8e-6, Iy=16.8e-6, Iz=29.8e-6,
+        drag_xy=0.0147, drag_z=0.0128, omega_max=2460.0, motor_tau=0.136, motor_tau_down=0.108,
+        rotor_radius=0.02355, layout="x",
+    ),
+    ground_effect=True,
+)
+"""The Crazyflie 2.x (provisional numbers, to be checked against drone-models' ``cf2x_L250``)."""
+
+VEHICLES["crazyflie"] = CRAZYFLIE
