@@ -49,12 +49,17 @@ from .state import N_ROTORS, N_STATE, S
 
 __all__ = ["rotor_wrench", "rotor_arms", "thrust_wrench", "mixer_matrix", "air_drag", "attitude_trig",
            "rigid_body_rates", "rigid_body_rates_trig", "motor_response", "rotor_aero_wrench", "rotor_aero_wrench_trig",
+           "rotor_wrench_squares", "rotation_rows", "body_airspeed", "rotor_aero_body", "rotate",
            "state_derivative", "rk4_step"]
 
 
 def rotor_wrench(w1, w2, w3, w4, b, d, k):
     """Paper eqs (6)-(9), verbatim: total thrust T (N) and body torques (N.m) from rotor speeds (rad/s)."""
-    s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
+    return rotor_wrench_squares(w1 * w1, w2 * w2, w3 * w3, w4 * w4, b, d, k)
+
+
+def rotor_wrench_squares(s1, s2, s3, s4, b, d, k):
+    """:func:`rotor_wrench` from the squared rotor speeds s_i = w_i^2 (or their mean over an interval)."""
     thrust = b * (s1 + s2 + s3 + s4)  # (6)
     tau_x = d * b * (s1 - s3)  # (7)
     tau_y = d * b * (s4 - s2)  # (8)
@@ -117,56 +122,82 @@ def motor_response(omega0, command, alpha):
 
 
 def rotor_aero_wrench(phi, theta, psi, vx, vy, vz, p, q, r, wind_x, wind_y, wind_z, w1, w2, w3, w4,
-                      d, hub_height, k_d, k_z, k_flap):
+                      d, hub_height, k_d, k_z, k_flap, layout_x=0):
     r"""Rotor drag (H force) and blade-flapping moment from the air-relative velocity (RotorPy's form).
 
-    Per rotor i at body position r_i (FRD: rotor 1 (0, -d, -h), 2 (-d, 0, -h), 3 (0, d, -h),
-    4 (d, 0, -h), h = ``hub_height`` above the centre of mass), with the hub's air-relative velocity
-    v_i = R^T (v - v_wind) + omega x r_i and rotor speed w_i:
+    Per rotor i at body position r_i = (rx_i, ry_i, -h) (:func:`rotor_arms`; h = ``hub_height`` above
+    the centre of mass), with the hub's air-relative velocity v_i = R^T (v - v_wind) + omega x r_i
+    and rotor speed w_i:
 
         H_i = -w_i diag(k_d, k_d, k_z) v_i              rotor drag, at the hub
-        M_i = r_i x H_i - k_flap w_i (v_i x e3)         its moment, plus blade flapping
+        M_i = r_i x H_i - k_flap w_i (v_i x e3)         its moment, plus a flapping moment
 
-    RotorPy (``Multirotor.compute_body_wrench``) writes the same terms in its z-up body frame; here
-    e3 is the body z axis pointing down, which gives the physical sign of blade flapping: the disc
-    tilts away from the relative wind, so air coming from ahead pitches the nose up (M_y > 0 in FRD).
-    With a level vehicle in a headwind U (v - v_wind = (U, 0, 0)) and equal rotor speeds w:
+    RotorPy (``Multirotor.compute_body_wrench``) writes the same terms in its z-up body frame with
+    e3 its body z axis (up). Here e3 is the body z axis pointing down, so the k_flap term has the
+    opposite sign to RotorPy's code: the physical one (the disc tilts away from the relative wind,
+    so air coming from ahead pitches the nose up, M_y > 0 in FRD; RotorPy's sign pitches it down,
+    which no measurement supports, and every RotorPy vehicle sets k_flap = 0). With a level vehicle
+    in a headwind U (v - v_wind = (U, 0, 0)) and equal rotor speeds w:
     F = (-4 w k_d U, 0, 0), M = (0, 4 w U (h k_d + k_flap), 0).
 
     Returns the world-frame force (fx, fy, fz), N, and the body moment (mx, my, mz), N.m.
     """
     return rotor_aero_wrench_trig(*attitude_trig(phi, theta, psi), vx, vy, vz, p, q, r, wind_x, wind_y, wind_z,
-                                  w1, w2, w3, w4, d, hub_height, k_d, k_z, k_flap)
+                                  w1, w2, w3, w4, rotor_arms(d, layout_x), hub_height, k_d, k_z, k_flap)
+
+
+def rotation_rows(sphi, cphi, sth, cth, spsi, cpsi):
+    """The nine entries of R = Rz(psi) Ry(theta) Rx(phi) (body -> world), row by row."""
+    return (cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi,
+            cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi,
+            -sth, sphi * cth, cphi * cth)
+
+
+def body_airspeed(rot, vx, vy, vz, wind_x, wind_y, wind_z):
+    """R^T (v - v_wind): the air-relative velocity in body axes, m/s."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+    ax, ay, az = vx - wind_x, vy - wind_y, vz - wind_z
+    return (r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az, r02 * ax + r12 * ay + r22 * az)
+
+
+def rotor_aero_body(ub, vb, wb, p, q, r, w1, w2, w3, w4, arms, hub_height, k_d, k_z, k_flap):
+    """:func:`rotor_aero_wrench` in body axes from the body airspeed (ub, vb, wb): the sums over the
+    four rotors in closed form (with S = sum w_i, X = sum w_i rx_i, Y = sum w_i ry_i, and the second
+    moments XX, YY, XY). Returns the body force and moment (fx, fy, fz, mx, my, mz)."""
+    rx1, rx2, rx3, rx4, ry1, ry2, ry3, ry4 = arms
+    rz = -hub_height
+    total = w1 + w2 + w3 + w4
+    xs = w1 * rx1 + w2 * rx2 + w3 * rx3 + w4 * rx4
+    ys = w1 * ry1 + w2 * ry2 + w3 * ry3 + w4 * ry4
+    xx = w1 * rx1 * rx1 + w2 * rx2 * rx2 + w3 * rx3 * rx3 + w4 * rx4 * rx4
+    yy = w1 * ry1 * ry1 + w2 * ry2 * ry2 + w3 * ry3 * ry3 + w4 * ry4 * ry4
+    xy = w1 * rx1 * ry1 + w2 * rx2 * ry2 + w3 * rx3 * ry3 + w4 * rx4 * ry4
+    ux, uy = ub + q * rz, vb - p * rz  # the hub-plane part of v_body + omega x r_i common to every rotor
+    sx = total * ux - r * ys  # sum w_i v_ix, v_i = v_body + omega x r_i
+    sy = total * uy + r * xs  # sum w_i v_iy
+    sz = total * wb + p * ys - q * xs  # sum w_i v_iz
+    fbx, fby, fbz = -k_d * sx, -k_d * sy, -k_z * sz
+    # sum r_i x H_i - k_flap w_i (v_i x e3), with sum w_i ry_i v_iz = wb Y + p YY - q XY etc.
+    mx = -k_z * (wb * ys + p * yy - q * xy) - rz * fby - k_flap * sy
+    my = rz * fbx + k_z * (wb * xs + p * xy - q * xx) + k_flap * sx
+    mz = -k_d * (uy * xs + r * xx) + k_d * (ux * ys - r * yy)
+    return fbx, fby, fbz, mx, my, mz
+
+
+def rotate(rot, x, y, z):
+    """R (x, y, z): a body vector in world axes."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+    return r00 * x + r01 * y + r02 * z, r10 * x + r11 * y + r12 * z, r20 * x + r21 * y + r22 * z
 
 
 def rotor_aero_wrench_trig(sphi, cphi, sth, cth, spsi, cpsi, vx, vy, vz, p, q, r, wind_x, wind_y, wind_z,
-                           w1, w2, w3, w4, d, hub_height, k_d, k_z, k_flap):
-    """:func:`rotor_aero_wrench` given the attitude's sines and cosines; the sums over the four rotors in closed
-    form."""
-    # rows of R (body -> world), R = Rz(psi) Ry(theta) Rx(phi)
-    r00, r01, r02 = cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi
-    r10, r11, r12 = cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi
-    r20, r21, r22 = -sth, sphi * cth, cphi * cth
-    ax, ay, az = vx - wind_x, vy - wind_y, vz - wind_z
-    ub = r00 * ax + r10 * ay + r20 * az  # R^T (v - v_wind)
-    vb = r01 * ax + r11 * ay + r21 * az
-    wb = r02 * ax + r12 * ay + r22 * az
-    rz = -hub_height
-    # rotor i at (rx_i, ry_i, rz): 1 (0, -d), 2 (-d, 0), 3 (0, d), 4 (d, 0). With S = sum w_i,
-    # X = sum w_i rx_i, Y = sum w_i ry_i and rx_i ry_i = 0 the sums of H_i and M_i are:
-    total = w1 + w2 + w3 + w4
-    xs, ys = d * (w4 - w2), d * (w3 - w1)
-    d2_13, d2_24 = d * d * (w1 + w3), d * d * (w2 + w4)  # sum w_i ry_i^2, sum w_i rx_i^2
-    sx = total * (ub + q * rz) - r * ys  # sum w_i v_ix, v_i = v_body + omega x r_i
-    sy = total * (vb - p * rz) + r * xs  # sum w_i v_iy
-    sz = total * wb + p * ys - q * xs  # sum w_i v_iz
-    fbx, fby, fbz = -k_d * sx, -k_d * sy, -k_z * sz
-    mx = -k_z * (wb * ys + p * d2_13) - rz * fby - k_flap * sy  # sum r_i x H_i - k_flap w_i (v_i x e3)
-    my = rz * fbx + k_z * (wb * xs - q * d2_24) + k_flap * sx
-    mz = -k_d * (xs * (vb - p * rz) + r * d2_24) + k_d * (ys * (ub + q * rz) - r * d2_13)
-    fx = r00 * fbx + r01 * fby + r02 * fbz
-    fy = r10 * fbx + r11 * fby + r12 * fbz
-    fz = r20 * fbx + r21 * fby + r22 * fbz
+                           w1, w2, w3, w4, arms, hub_height, k_d, k_z, k_flap):
+    """:func:`rotor_aero_wrench` given the attitude's sines and cosines and the rotor positions ``arms``."""
+    rot = rotation_rows(sphi, cphi, sth, cth, spsi, cpsi)
+    ub, vb, wb = body_airspeed(rot, vx, vy, vz, wind_x, wind_y, wind_z)
+    fbx, fby, fbz, mx, my, mz = rotor_aero_body(ub, vb, wb, p, q, r, w1, w2, w3, w4, arms, hub_height, k_d, k_z,
+                                                k_flap)
+    fx, fy, fz = rotate(rot, fbx, fby, fbz)
     return fx, fy, fz, mx, my, mz
 
 

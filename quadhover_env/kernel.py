@@ -66,7 +66,7 @@ import numba
 import numpy as np
 from numba.extending import overload
 
-from . import dynamics, reward, spaces
+from . import aero, dynamics, motor, reward, spaces
 from .counter_rng import NO_WRAPPERS, fill_ziggurat_normals
 from .reward import RW
 from .spaces import O
@@ -102,6 +102,8 @@ class Fleet(NamedTuple):
     """(N, 12) each episode's constant sensor bias."""
     keys: np.ndarray
     """(N,) uint64: each episode's sensor-noise key (the counter is the period number)."""
+    drift: np.ndarray
+    """(N, 12) the time-correlated (Gauss-Markov) part of each vehicle's sensor noise; written."""
     last: np.ndarray
     """(N, 4) the previous clipped actions (kept only with an ``action_rate`` weight); written."""
 
@@ -148,11 +150,21 @@ _jit = numba.njit(cache=True, error_model="numpy", forceinline=True, **NO_WRAPPE
 _compiled = numba.njit(cache=True, error_model="numpy")
 _compiled_parallel = numba.njit(cache=True, error_model="numpy", parallel=True)
 _rotor_wrench = _jit(dynamics.rotor_wrench)
+_rotor_wrench_squares = _jit(dynamics.rotor_wrench_squares)
+_thrust_wrench = _jit(dynamics.thrust_wrench)
+_rotor_arms = _jit(dynamics.rotor_arms)
 _air_drag = _jit(dynamics.air_drag)
 _attitude_trig = _jit(dynamics.attitude_trig)
+_rotation_rows = _jit(dynamics.rotation_rows)
+_body_airspeed = _jit(dynamics.body_airspeed)
+_rotate = _jit(dynamics.rotate)
 _rigid_body_rates = _jit(dynamics.rigid_body_rates_trig)
-_motor_response = _jit(dynamics.motor_response)
-_rotor_aero_wrench = _jit(dynamics.rotor_aero_wrench_trig)
+_rotor_aero_body = _jit(dynamics.rotor_aero_body)
+_ground_effect_gain = _jit(aero.ground_effect_gain)
+_translational_lift = _jit(aero.translational_lift)
+_frame_drag = _jit(aero.frame_drag)
+_lag_coefficients = _jit(motor.lag_coefficients)
+_interval_means = _jit(motor.interval_means)
 _action_to_omega = _jit(spaces.action_to_omega)
 _hover_reward = _jit(reward.hover_reward)
 
@@ -214,21 +226,13 @@ def _keep_last_wind_compiled(wind, f, i, last_wind):
 # inlined function receives is a reference count taken and dropped, so a whole Fleet per stage costs
 # a dozen of them per vehicle and period (docs/benchmarks.md has the measured cost).
 @_jit
-def _derivative(x, wrench, rotors, wind, row, aero, out):
-    """The 12 state derivatives under the rotor ``wrench`` (thrust, tx, ty, tz): rotors, linear drag and
-    rigid body (the paper's vehicle), plus, if ``aero``, the rotor drag force and the rotor drag /
-    flapping moments at the rotor speeds ``rotors``."""
+def _derivative(x, wrench, wind, row, out):
+    """The paper's vehicle: the 12 state derivatives under the rotor ``wrench`` (thrust, tx, ty, tz),
+    linear drag and rigid body."""
     thrust, tx, ty, tz = wrench
-    w1, w2, w3, w4 = rotors
     wx, wy, wz = wind
     sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(x[S.PHI], x[S.THETA], x[S.PSI])
     fx, fy, fz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, row[P.drag_xy], row[P.drag_xy], row[P.drag_z])
-    if aero:
-        ax, ay, az, mx, my, mz = _rotor_aero_wrench(
-            sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R], wx, wy, wz,
-            w1, w2, w3, w4, row[P.d], row[P.hub_height], row[P.k_d], row[P.k_z], row[P.k_flap],
-        )
-        fx, fy, fz, tx, ty, tz = fx + ax, fy + ay, fz + az, tx + mx, ty + my, tz + mz
     d = _rigid_body_rates(
         sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], x[S.P], x[S.Q], x[S.R],
         thrust, tx, ty, tz, fx, fy, fz, row[P.m], row[P.g], row[P.Ix], row[P.Iy], row[P.Iz],
@@ -238,45 +242,118 @@ def _derivative(x, wrench, rotors, wind, row, aero, out):
 
 
 @_jit
-def _rk4_vehicle(x, row, command, motor, lag, decay, aero, wind, h, substeps, work):
-    """``substeps`` RK4 sub-steps of one vehicle (state ``x``) from the rotor speeds ``motor`` under the
-    rotor-speed ``command``, both 4-tuples; ``decay``: the motor lag's factors over h/2 and h.
+def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
+    """The 12 state derivatives of a vehicle with the effects ``effects`` = (ground effect, translational
+    lift, rotor drag / flapping, frame drag, trim) switched on or off, at the (mean) squared rotor speeds
+    ``squares`` and rotor speeds ``speeds``, rotors at ``arms`` (:func:`~quadhover_env.dynamics.rotor_arms`).
 
-    Everything per vehicle is a scalar or a tuple of scalars (rotor speeds, wrenches): LLVM keeps
-    them in registers, where small arrays would be memory it must assume aliased; a runtime ``aero``
-    test costs less than two specialised copies of the loop.
+    Rotor thrusts f_i = b s_i (x the ground-effect gain of rotor i's height) (+ translational lift);
+    torques from the rotor positions; body forces (rotor drag, frame drag, trim force) rotated to the
+    world once; the paper's linear drag; the rigid body.
+    """
+    ground, lift, rotor_aero, frame, trim = effects
+    s1, s2, s3, s4 = squares
+    wx, wy, wz = wind
+    p, q, r = x[S.P], x[S.Q], x[S.R]
+    sphi, cphi, sth, cth, spsi, cpsi = _attitude_trig(x[S.PHI], x[S.THETA], x[S.PSI])
+    rot = _rotation_rows(sphi, cphi, sth, cth, spsi, cpsi)
+    ub, vb, wb = _body_airspeed(rot, x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz)
+    rx1, rx2, rx3, rx4, ry1, ry2, ry3, ry4 = arms
+    rz = -row[P.hub_height]
+    b = row[P.b]
+    f1, f2, f3, f4 = b * s1, b * s2, b * s3, b * s4
+    if ground:  # rotor i's disc is -(z + R[2] . r_i) above the ground
+        radius = row[P.rotor_radius]
+        r20, r21, r22 = rot[6], rot[7], rot[8]
+        centre = -(x[S.Z] + r22 * rz)
+        f1 *= _ground_effect_gain(centre - (r20 * rx1 + r21 * ry1), radius)
+        f2 *= _ground_effect_gain(centre - (r20 * rx2 + r21 * ry2), radius)
+        f3 *= _ground_effect_gain(centre - (r20 * rx3 + r21 * ry3), radius)
+        f4 *= _ground_effect_gain(centre - (r20 * rx4 + r21 * ry4), radius)
+    if lift:  # hub i's in-plane airspeed: v_body + omega x r_i
+        kh = row[P.k_h]
+        ux, uy = ub + q * rz, vb - p * rz
+        f1 += _translational_lift(kh, ux - r * ry1, uy + r * rx1)
+        f2 += _translational_lift(kh, ux - r * ry2, uy + r * rx2)
+        f3 += _translational_lift(kh, ux - r * ry3, uy + r * rx3)
+        f4 += _translational_lift(kh, ux - r * ry4, uy + r * rx4)
+    thrust, tx, ty, tz = _thrust_wrench(f1, f2, f3, f4, s1, s2, s3, s4, arms, row[P.k])
+    bx, by, bz = 0.0, 0.0, 0.0
+    if rotor_aero:
+        w1, w2, w3, w4 = speeds
+        ax, ay, az, mx, my, mz = _rotor_aero_body(ub, vb, wb, p, q, r, w1, w2, w3, w4, arms, row[P.hub_height],
+                                                  row[P.k_d], row[P.k_z], row[P.k_flap])
+        bx, by, bz, tx, ty, tz = bx + ax, by + ay, bz + az, tx + mx, ty + my, tz + mz
+    if frame:
+        dx, dy, dz = _frame_drag(ub, vb, wb, row[P.frame_drag_xy], row[P.frame_drag_z])
+        bx, by, bz = bx + dx, by + dy, bz + dz
+    if trim:
+        bx, by, bz = bx + row[P.trim_force_x], by + row[P.trim_force_y], bz + row[P.trim_force_z]
+        tx, ty, tz = tx + row[P.trim_torque_x], ty + row[P.trim_torque_y], tz + row[P.trim_torque_z]
+    fx, fy, fz = _rotate(rot, bx, by, bz)
+    lx, ly, lz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, row[P.drag_xy], row[P.drag_xy], row[P.drag_z])
+    d = _rigid_body_rates(
+        sphi, cphi, sth, cth, spsi, cpsi, x[S.VX], x[S.VY], x[S.VZ], p, q, r,
+        thrust, tx, ty, tz, fx + lx, fy + ly, fz + lz, row[P.m], row[P.g], row[P.Ix], row[P.Iy], row[P.Iz],
+    )
+    for j in range(12):
+        out[j] = d[j]
+
+
+@_jit
+def _slope(x, squares, speeds, wind, row, arms, effects, full, out):
+    """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds)."""
+    if full:
+        _derivative_full(x, squares, speeds, wind, row, arms, effects, out)
+    else:
+        s1, s2, s3, s4 = squares
+        _derivative(x, _rotor_wrench_squares(s1, s2, s3, s4, row[P.b], row[P.d], row[P.k]), wind, row, out)
+
+
+@_jit
+def _lagged(m, c, up, down):
+    """:func:`~quadhover_env.motor.interval_means` of one rotor, spinning up (c > m) or down."""
+    return _interval_means(m, c, up if c > m else down)
+
+
+@_jit
+def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, substeps, work):
+    """``substeps`` RK4 sub-steps of one vehicle (state ``x``) from the rotor speeds ``motor`` under the
+    rotor-speed ``command``, both 4-tuples; ``lag``: None-like (False, ...) or the motor lag's
+    coefficients for spinning up and down (:func:`~quadhover_env.motor.lag_coefficients`).
+
+    Each RK4 stage sees the rotors' exact mean speed and squared speed over its share of the
+    sub-step (:mod:`quadhover_env.motor`); an instant motor is at its command. Everything per
+    vehicle is a scalar or a tuple of scalars (rotor speeds, wrenches): LLVM keeps them in
+    registers, where small arrays would be memory it must assume aliased.
     Returns the largest impact speed and the four rotor speeds at the end.
     """
+    lagging, up, down = lag
     c1, c2, c3, c4 = command
     m1, m2, m3, m4 = motor
-    a_half, a_full = decay
     k1, k2, k3, k4, tmp = work
-    b, d, k = row[P.b], row[P.d], row[P.k]
     impact = 0.0
+    if not lagging:  # instant motors: every stage at the command
+        w0 = wm = wf = (c1, c2, c3, c4)
+        s0 = sm = sf = (c1 * c1, c2 * c2, c3 * c3, c4 * c4)
     for _ in range(substeps):
-        t0, x0, y0, z0 = _rotor_wrench(m1, m2, m3, m4, b, d, k)
-        if lag:  # exact motor speeds at the stage times t + h/2 and t + h
-            h1, h2 = _motor_response(m1, c1, a_half), _motor_response(m2, c2, a_half)
-            h3, h4 = _motor_response(m3, c3, a_half), _motor_response(m4, c4, a_half)
-            f1, f2 = _motor_response(m1, c1, a_full), _motor_response(m2, c2, a_full)
-            f3, f4 = _motor_response(m3, c3, a_full), _motor_response(m4, c4, a_full)
-            th, xh, yh, zh = _rotor_wrench(h1, h2, h3, h4, b, d, k)
-            tf, xf, yf, zf = _rotor_wrench(f1, f2, f3, f4, b, d, k)
-        else:
-            h1, h2, h3, h4 = m1, m2, m3, m4
-            f1, f2, f3, f4 = m1, m2, m3, m4
-            th, xh, yh, zh = t0, x0, y0, z0
-            tf, xf, yf, zf = t0, x0, y0, z0
-        _derivative(x, (t0, x0, y0, z0), (m1, m2, m3, m4), wind, row, aero, k1)
+        if lagging:
+            a1, b1, a2, b2, a3, b3, m1 = _lagged(m1, c1, up, down)
+            d1, e1, d2, e2, d3, e3, m2 = _lagged(m2, c2, up, down)
+            g1, j1, g2, j2, g3, j3, m3 = _lagged(m3, c3, up, down)
+            n1, o1, n2, o2, n3, o3, m4 = _lagged(m4, c4, up, down)
+            w0, wm, wf = (a1, d1, g1, n1), (a2, d2, g2, n2), (a3, d3, g3, n3)
+            s0, sm, sf = (b1, e1, j1, o1), (b2, e2, j2, o2), (b3, e3, j3, o3)
+        _slope(x, s0, w0, wind, row, arms, effects, full, k1)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k1[j]
-        _derivative(tmp, (th, xh, yh, zh), (h1, h2, h3, h4), wind, row, aero, k2)
+        _slope(tmp, sm, wm, wind, row, arms, effects, full, k2)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k2[j]
-        _derivative(tmp, (th, xh, yh, zh), (h1, h2, h3, h4), wind, row, aero, k3)
+        _slope(tmp, sm, wm, wind, row, arms, effects, full, k3)
         for j in range(12):
             tmp[j] = x[j] + h * k3[j]
-        _derivative(tmp, (tf, xf, yf, zf), (f1, f2, f3, f4), wind, row, aero, k4)
+        _slope(tmp, sf, wf, wind, row, arms, effects, full, k4)
         for j in range(12):
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -285,22 +362,32 @@ def _rk4_vehicle(x, row, command, motor, lag, decay, aero, wind, h, substeps, wo
             x[S.Z] = 0.0
             for j in range(S.VX, 12):
                 x[j] = 0.0
-        m1, m2, m3, m4 = f1, f2, f3, f4
+    if not lagging:
+        m1, m2, m3, m4 = c1, c2, c3, c4
     return impact, m1, m2, m3, m4
 
 
 @_jit
 def _integrate_row(i, state, command, motor, wind, vehicle, h, substeps, work):
     """Vehicle i over one control period under ``wind`` (N, 3) (its rotor speeds ``motor[i]`` updated);
-    returns its impact speed."""
+    returns its impact speed. The stages its description switches off are skipped."""
     row = vehicle[i]
-    tau = row[P.motor_tau]
-    lag = tau > 0.0
-    decay = (np.exp(-0.5 * h / tau), np.exp(-h / tau)) if lag else (0.0, 0.0)
+    tau_up, tau_down = row[P.motor_tau], row[P.motor_tau_down]
+    lag = (tau_up > 0.0 or tau_down > 0.0, _lag_coefficients(tau_up, h), _lag_coefficients(tau_down, h))
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
-    m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag else c
-    aero = row[P.k_d] != 0.0 or row[P.k_z] != 0.0 or row[P.k_flap] != 0.0
-    impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, decay, aero,
+    m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
+    layout_x = row[P.layout] != 0.0
+    effects = (
+        row[P.ground_effect] != 0.0,
+        row[P.k_h] != 0.0,
+        row[P.k_d] != 0.0 or row[P.k_z] != 0.0 or row[P.k_flap] != 0.0,
+        row[P.frame_drag_xy] != 0.0 or row[P.frame_drag_z] != 0.0,
+        (row[P.trim_force_x] != 0.0 or row[P.trim_force_y] != 0.0 or row[P.trim_force_z] != 0.0
+         or row[P.trim_torque_x] != 0.0 or row[P.trim_torque_y] != 0.0 or row[P.trim_torque_z] != 0.0),
+    )
+    full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4]
+    arms = _rotor_arms(row[P.d], layout_x)
+    impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, arms, effects, full,
                                           (wind[i, 0], wind[i, 1], wind[i, 2]), h, substeps, work)
     motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
     return impact
@@ -377,23 +464,37 @@ def end_code(x, target, impact):
 
 
 @_jit
-def _measure_row(i, obs, vehicle, bias, key, counter, noise):
-    """The sensor model on row i of ``obs``: + bias + noise std x counter normal (key, counter), re-clipped."""
+def _measure_row(i, obs, vehicle, bias, drift, key, counter, noise, dt):
+    """The sensor model on row i of ``obs``: + bias + noise, re-clipped. A group with correlation time
+    tau > 0 adds its Gauss-Markov state ``drift[i]`` (counter 0, an episode start: std x normal, its
+    stationary law; after: a drift + sqrt(1 - a^2) std x normal, a = exp(-dt / tau)); tau = 0 adds
+    std x normal (white). The normals are the counter-based ones of (key, counter)."""
     row = vehicle[i]
     fill_ziggurat_normals(key, counter, noise)
-    for j in range(12):  # O groups of 3 (position, angle, velocity, rate) are the sensor's noise columns
-        v = obs[i, j] + bias[i, j] + row[P.noise_position + j // 3] * noise[j]
-        if j == O.PSI:
-            v = (v + np.pi) % (2.0 * np.pi) - np.pi
-        elif j < O.PHI:
-            v = min(max(v, -_POS_LIM), _POS_LIM)
-        elif j < O.VX:
-            v = min(max(v, -np.pi), np.pi)
-        elif j < O.P:
-            v = min(max(v, -_VEL_LIM), _VEL_LIM)
-        else:
-            v = min(max(v, -_RATE_LIM), _RATE_LIM)
-        obs[i, j] = v
+    for g in range(4):  # O groups of 3 (position, angle, velocity, rate) are the sensor's noise columns
+        std = row[P.noise_position + g]
+        tau = row[P.noise_tau_position + g]
+        a, spread = 0.0, 0.0
+        if tau > 0.0 and counter != 0:
+            a = np.exp(-dt / tau)
+            spread = np.sqrt(-np.expm1(-2.0 * dt / tau)) * std
+        for j in range(3 * g, 3 * g + 3):
+            if tau > 0.0:
+                drift[i, j] = std * noise[j] if counter == 0 else a * drift[i, j] + spread * noise[j]
+                v = obs[i, j] + bias[i, j] + drift[i, j]
+            else:
+                v = obs[i, j] + bias[i, j] + std * noise[j]
+            if j == O.PSI:
+                v = (v + np.pi) % (2.0 * np.pi) - np.pi
+            elif j < O.PHI:
+                v = min(max(v, -_POS_LIM), _POS_LIM)
+            elif j < O.VX:
+                v = min(max(v, -np.pi), np.pi)
+            elif j < O.P:
+                v = min(max(v, -_VEL_LIM), _VEL_LIM)
+            else:
+                v = min(max(v, -_RATE_LIM), _RATE_LIM)
+            obs[i, j] = v
 
 
 @_jit
@@ -420,7 +521,7 @@ def _vehicles(lo, hi, fleet, io, action):
     once, slowed the realistic vehicle at frame skip 1)."""
     vehicle, hover_action, sensing, target = fleet.vehicle, fleet.hover_action, fleet.sensing, fleet.target
     state, motor, line, command, steps = fleet.state, fleet.motor, fleet.line, fleet.command, fleet.steps
-    bias, keys, last = fleet.bias, fleet.keys, fleet.last
+    bias, keys, last, drift = fleet.bias, fleet.keys, fleet.last, fleet.drift
     wind, weights, obs, reward, code, last_wind = io.wind, io.weights, io.obs, io.reward, io.code, io.last_wind
     substeps = io.substeps
     h = io.dt / substeps
@@ -438,7 +539,7 @@ def _vehicles(lo, hi, fleet, io, action):
             r = _reward_row(obs[i], effort, change, weights)
             code[i] = end_code(state[i], target[i], impact)
             if sensing[i]:
-                _measure_row(i, obs, vehicle, bias, keys[i], np.uint64(steps[i] + 1), noise)
+                _measure_row(i, obs, vehicle, bias, drift, keys[i], np.uint64(steps[i] + 1), noise, io.dt)
             if code[i] == _NON_FINITE:
                 _finite_row(i, obs)
                 r = 0.0
@@ -516,7 +617,7 @@ def _observe_measured(index, fleet, obs):
     for i in index:
         _observe_row(i, named.state, named.target, obs)
         if named.sensing[i]:
-            _measure_row(i, obs, named.vehicle, named.bias, named.keys[i], np.uint64(0), noise)
+            _measure_row(i, obs, named.vehicle, named.bias, named.drift, named.keys[i], np.uint64(0), noise, 0.0)
 
 
 def observe_measured(index: np.ndarray, fleet: Fleet, obs: np.ndarray) -> None:

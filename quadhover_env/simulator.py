@@ -122,6 +122,8 @@ class HoverSimulator:
         self.line = np.zeros((n, max_delay + 1, N_ACTION))
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
+        self.drift = np.zeros((n, N_OBS))
+        """(N, 12) the time-correlated part of each copy's sensor noise (Gauss-Markov state; 0 for white groups)."""
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
         self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (only with an action_rate weight)
 
@@ -173,7 +175,7 @@ class HoverSimulator:
         self.fleet = kernel.Fleet(
             vehicle=self.description, hover_action=self.hover_action, sensing=self.sensing, target=self.target,
             state=self.state, motor=self.rotor_speeds, line=self.line, command=self.command, steps=self.steps,
-            bias=self.bias, keys=self.keys, last=self._last_action)
+            bias=self.bias, keys=self.keys, drift=self.drift, last=self._last_action)
         """The kernel's view of the arrays above (the same arrays, updated in place)."""
         winds = self.wind if self._frame_winds is None else self._frame_winds  # (N, 3), or (F, N, 3) periods
         self._io = kernel.StepIO(
