@@ -25,7 +25,8 @@ Implementation: :meth:`FuzzyHoverPolicy.predict` checks the observation
 :func:`_hover_law`, that runs the whole law for every sample: the Euler-rate map
 (``rigid_body_rates`` compiled, as :mod:`quadhover_env.kernel` does), the four Mamdani inferences
 (:func:`baselines.fuzzy.inference.infer_one`, the engine's only inference code), the mixer
-(:data:`baselines.mixer.MIX`) and :func:`quadhover_env.spaces.omega_to_action`, single-threaded
+(:func:`baselines.mixer.allocation` of the vehicle's layout) and :func:`quadhover_env.spaces.omega_to_action`,
+single-threaded
 (the same instructions per sample at any batch size); its speed: ``benchmarks/bench_fuzzy.py``.
 
 Variants: ``"paper"`` uses the universes of sections 3.1-3.2 verbatim; ``"tuned"`` keeps the terms
@@ -51,7 +52,7 @@ from .fuzzy.inference import infer_one, workspace
 from .fuzzy.model import MamdaniController
 from .fuzzy.paper import paper_altitude_controller, paper_attitude_controller
 from .fuzzy.scales import PAPER_SCALES, TUNED_SCALES, FuzzyScales
-from .mixer import MIX
+from .mixer import allocation
 from .policy import check_observation
 
 __all__ = ["FuzzyHoverPolicy", "VARIANTS", "euler_rates"]
@@ -115,7 +116,7 @@ def _hover_law(obs, scales, alt_terms, alt_rules, alt_universes, alt_fixed,
         for axis in range(3):  # roll, pitch, yaw: angle O.PHI + axis, Euler rate S.PHI + axis
             commands[i, 1 + axis] = s[5] * infer_one(o[O.PHI + axis] / s[3], -rates[S.PHI + axis] / s[4],
                                                      att_terms, att_rules, att_universes, att_fixed, att_work)
-        for rotor in range(4):  # baselines.mixer.mix: hover + commands @ MIX.T
+        for rotor in range(4):  # baselines.mixer.mix: hover + commands @ allocation.T
             speed = 0.0
             for c in range(4):
                 speed += commands[i, c] * mix[rotor, c]
@@ -131,7 +132,8 @@ class FuzzyHoverPolicy:
 
     Args:
         variant: ``"paper"`` (the universes of the paper) or ``"tuned"`` (rescaled universes).
-        params: vehicle constants (hover speed and motor limit of the mixer).
+        params: vehicle constants (hover speed, motor limit and rotor layout of the mixer); the fuzzy
+            gains stay the paper's whatever the vehicle.
     """
 
     def __init__(self, variant: str = "paper", params: QuadParams = QuadParams()):
@@ -155,7 +157,7 @@ class FuzzyHoverPolicy:
 
     @property
     def params(self) -> QuadParams:
-        """Vehicle constants (hover speed and motor limit of the mixer)."""
+        """Vehicle constants (hover speed, motor limit and rotor layout of the mixer)."""
         return self._params
 
     @params.setter
@@ -164,7 +166,8 @@ class FuzzyHoverPolicy:
             raise ValueError(f"params must be a QuadParams, got {type(params).__name__}")
         self._params = params
         # everything the compiled law needs besides the observations and the scales
-        self._constants = (*self._base_altitude.packed, *self._base_attitude.packed, np.ascontiguousarray(MIX),
+        self._constants = (*self._base_altitude.packed, *self._base_attitude.packed,
+                           np.ascontiguousarray(allocation(params)),
                            float(params.hover_omega), float(params.max_omega))
 
     @property

@@ -15,12 +15,17 @@ error (Ki = ``INTEGRAL_RATIO`` w^3: a slow third pole near -0.1 w); it runs all 
 the shaped reference keeps e_r near zero during a take-off, so there is nothing to wind up. (A
 stepped set point with a full PID puts a zero at -w/3 and overshoots; integrating only near the set
 point instead never engages under a mass error, which then leaves a steady offset.)
-Anti-windup by clamping: the integral stops while the thrust command is saturated (at 0 or at
-the motors' limit) in the direction it would push, and its term is held within
-+-``INTEGRAL_ACCEL_LIMIT``. That leaves one number, the bandwidth w, chosen by :func:`tune` as the
-fastest w on a grid up to half the attitude bandwidth (the usual time-scale separation of a
-cascade) whose ``hover`` episode overshoots at most 1 % (``python -m baselines.pid`` reruns the
-search and prints the grid).
+Anti-windup by clamping: while the thrust command is saturated (at 0 or at the motors' limit) in the
+direction it would push, the integral stops and the reference is pinned to the vehicle (d = e,
+d' = e'), so it never runs ahead of what the motors can deliver and resumes from where the vehicle
+is; the integral's term is held within +-``INTEGRAL_ACCEL_LIMIT``. (The paper's vehicle, thrust-to-
+weight 4.4, never saturates in the scenarios; the Crazyflie, 1.53 and motors that start at rest
+and take 0.2 s to reach hover speed, does on every take-off, and without the pinning overshoots
+5.5 % and settles in 5 s instead of 0.1 % and 2.1 s.) That leaves one number, the bandwidth w, chosen
+by :func:`tune` as the fastest w on a grid up to half the attitude bandwidth (the usual time-scale
+separation of a cascade) whose ``hover`` episode overshoots at most 1 % (``python -m baselines.pid
+[VEHICLE]`` reruns the search and prints the grid; it picks 4 rad/s on the ideal and the crazyflie
+vehicles).
 
 Position. A critically damped PD (bandwidth ``POSITION_BANDWIDTH``) asks for the horizontal
 acceleration a = -w_p^2 e - 2 w_p v, which the small-angle thrust tilt delivers with
@@ -31,8 +36,26 @@ out of the 5 m box; the paper's fuzzy controller has no such loop, and the score
 Attitude. Roll and pitch track those commands and yaw is held at 0 by critically damped PDs on the
 body torque, ``tau = J (w_a^2 (angle_cmd - angle) - 2 w_a rate)`` with w_a = 8 rad/s (3 rad/s for
 yaw), well above the altitude and position bandwidths. Torques become differential rotor speeds
-with the hover-linearised eqs (7)-(9): u_roll = tau_x / (4 d b w_h), u_pitch = tau_y / (4 d b w_h),
-u_yaw = tau_z / (8 k w_h).
+through the hover-linearised allocation of the vehicle's layout (:func:`baselines.mixer.command_gains`):
+u_roll = tau_x / G_x etc., with G_x = 4 d b w_h on the + layout (eqs (7)-(9)) and 8 (d / sqrt 2) b w_h on the x.
+
+Motor lag. A first-order motor lag T in the attitude loop turns the PD's double pole into the roots of
+T s^3 + s^2 + 2 w_a s + w_a^2: on the Crazyflie (spin-down 0.108 s, spin-up 0.136 s) damping 0.20-0.14 at
+w_a = 8 rad/s, a ringing attitude (7 roll reversals after a 0.3 rad start instead of 2), and a PD alone
+cannot do better than a triple pole at -1 / (3 T), 2.5-3.1 rad/s. So
+for a vehicle whose motors lag, the roll, pitch and yaw commands go through the lag compensation of
+:mod:`baselines.motor_lag`, which makes the rotors' differential speeds follow as a lag of
+``LAG_TARGET`` (two control periods), and the PD keeps its design; the collective is not compensated
+(its motors' start, at rest or at hover, is unknown). The recurrent state then carries the estimate.
+
+Vehicle scaling. Every gain is a time-domain choice (rad/s) multiplied by the vehicle's own m, J, b, d, k
+and layout, so the loops are the same on any vehicle whose motors are fast enough and strong enough: the
+Crazyflie is 136 times lighter than the paper's vehicle and has 4 900 times less inertia, but per rad/s
+of differential speed it gets 4.6 (+) to 6.5 (x) times more angular acceleration; a 0.3 rad attitude error
+asks 31 rad/s of its 474 rad/s headroom. Its binding limits are the motor lag (above) and its
+thrust-to-weight (the take-off saturates). The position and tilt numbers belong to the task (the 5 m box,
+the tilt limit), not to the vehicle; ``INTEGRAL_ACCEL_LIMIT`` is g, a relative mass error of up to +100 %
+on any vehicle.
 """
 
 from __future__ import annotations
@@ -40,11 +63,13 @@ from __future__ import annotations
 import numpy as np
 
 from quadhover_env.params import QuadParams
+from quadhover_env.presets import get_vehicle
 from quadhover_env.scenarios import DT
-from quadhover_env.spaces import O
+from quadhover_env.spaces import O, action_to_omega
+from quadhover_env.vehicle import Vehicle
 
-from . import reference
-from .mixer import mix_to_action
+from . import motor_lag, reference
+from .mixer import command_gains, mix_to_action
 from .policy import check_observation
 
 ATTITUDE_BANDWIDTH = 8.0
@@ -56,19 +81,24 @@ POSITION_BANDWIDTH = 1.0
 MAX_TILT_COMMAND = 0.3
 """Largest roll or pitch the position loop asks for, rad."""
 INTEGRAL_ACCEL_LIMIT = 9.81
-"""Clamp on the integral's term Ki * integral, m/s^2 (it can cancel up to a doubled mass)."""
+"""Clamp on the integral's term Ki * integral, m/s^2: g, so it can cancel up to a doubled mass on any vehicle."""
 INTEGRAL_RATIO = 0.1
 """Ki = INTEGRAL_RATIO * w^3."""
+LAG_TARGET = 0.02
+"""The motor time constant the lag compensation of the attitude commands aims for, s (two control periods:
+a sixth of the attitude loop's 1 / w_a; the compensation's gain on the Crazyflie is then 5)."""
 TUNED_BANDWIDTH = 4.0
-"""Altitude bandwidth w chosen by :func:`tune` for the default parameters, rad/s."""
+"""Altitude bandwidth w chosen by :func:`tune` for the ideal (the default parameters) and the crazyflie vehicles,
+rad/s."""
 
 
 class PIDHoverPolicy:
     """Altitude PID + attitude PD with the SB3 ``predict`` interface.
 
-    The recurrent state (N, 3) is (altitude integral, reference offset d, its rate d'): ``predict``
-    returns it and takes it back (``state``); ``episode_start`` (or ``state=None``) starts a new
-    reference at the current altitude, as SB3's ``evaluate_policy`` expects.
+    The recurrent state (N, 3) is (altitude integral, reference offset d, its rate d'), and (N, 6) with the
+    motor estimate (roll, pitch, yaw commands carried, :mod:`baselines.motor_lag`) appended for a vehicle
+    whose motors lag: ``predict`` returns it and takes it back (``state``); ``episode_start`` (or
+    ``state=None``) starts a new reference at the current altitude, as SB3's ``evaluate_policy`` expects.
     """
 
     def __init__(self, params: QuadParams = QuadParams(), bandwidth: float = TUNED_BANDWIDTH):
@@ -80,6 +110,9 @@ class PIDHoverPolicy:
         self.bandwidth = float(bandwidth)
         w = self.bandwidth
         self.kp, self.ki, self.kd = w**2, INTEGRAL_RATIO * w**3, 2 * w
+        self._gains = command_gains(params)  # torque per rad/s of roll, pitch, yaw command (the layout's)
+        self._lag = motor_lag.has_lag(params)
+        self.lag_target = LAG_TARGET
         self.env_kwargs: dict = {}
         """``gym.make`` keywords it must be flown with (none: it reads the plain 12-number observation)."""
 
@@ -93,7 +126,9 @@ class PIDHoverPolicy:
         prm = self.params
         error = batch[:, O.EZ]  # = h_target - h (NED z error)
         climb = -batch[:, O.VZ]
-        integral, d, d_rate = reference.start_or_resume(state, episode_start, error)
+        memory = None if state is None else np.asarray(state, dtype=np.float64).reshape(len(batch), -1)
+        integral, d, d_rate = reference.start_or_resume(None if memory is None else memory[:, :3], episode_start,
+                                                        error)
         d, d_rate, d_acc = reference.advance(d, d_rate, self.bandwidth, DT)
         track = error - d
         track_rate = -climb - d_rate
@@ -104,6 +139,7 @@ class PIDHoverPolicy:
         saturated = ((demand >= limit) & (track > 0)) | ((demand <= 0.0) & (track < 0))
         bound = INTEGRAL_ACCEL_LIMIT / self.ki
         integral = np.where(saturated, integral, np.clip(integral + track * DT, -bound, bound))
+        d, d_rate = np.where(saturated, error, d), np.where(saturated, -climb, d_rate)  # pinned to the vehicle
         thrust = np.clip(demand, 0.0, limit)
         collective = np.sqrt(thrust / (4 * prm.b)) - prm.hover_omega
         wp = POSITION_BANDWIDTH
@@ -116,23 +152,40 @@ class PIDHoverPolicy:
         tau_x = prm.Ix * (wa**2 * (phi_cmd - batch[:, O.PHI]) - 2 * wa * batch[:, O.P])
         tau_y = prm.Iy * (wa**2 * (theta_cmd - batch[:, O.THETA]) - 2 * wa * batch[:, O.Q])
         tau_z = prm.Iz * (-wy**2 * batch[:, O.PSI] - 2 * wy * batch[:, O.R])
-        w_h = prm.hover_omega
-        action = mix_to_action(
-            collective, tau_x / (4 * prm.d * prm.b * w_h), tau_y / (4 * prm.d * prm.b * w_h),
-            tau_z / (8 * prm.k * w_h), prm,
-        ).astype(np.float32)
-        return action.reshape(obs.shape[:-1] + (4,)), np.stack([integral, d, d_rate], axis=1)
+        gain = self._gains
+        carried = [integral, d, d_rate]
+        roll, pitch, yaw = tau_x / gain[1], tau_y / gain[2], tau_z / gain[3]
+        if self._lag:  # the attitude commands through the lag compensation (baselines.motor_lag)
+            estimate = motor_lag.start_or_resume(None if memory is None else memory[:, 3:], episode_start,
+                                                 len(batch))
+            wanted = np.stack([roll, pitch, yaw], axis=1)
+            roll, pitch, yaw = motor_lag.lead(wanted, estimate, prm, self.lag_target).T
+            action = mix_to_action(collective, roll, pitch, yaw, prm).astype(np.float32)
+            estimate = motor_lag.advance(estimate, action_to_omega(action.astype(np.float64), prm.max_omega), prm)
+            carried += list(estimate.T)
+        else:
+            action = mix_to_action(collective, roll, pitch, yaw, prm).astype(np.float32)
+        return action.reshape(obs.shape[:-1] + (4,)), np.stack(carried, axis=1)
 
 
-def tune(bandwidths=np.round(np.arange(1.0, ATTITUDE_BANDWIDTH / 2 + 1e-9, 0.25), 2), params: QuadParams = QuadParams(),
-         max_overshoot=1.0):
-    """The fastest altitude bandwidth whose ``hover`` episode overshoots at most ``max_overshoot`` %."""
+BANDWIDTH_GRID = tuple(float(w) for w in np.round(np.arange(1.0, ATTITUDE_BANDWIDTH / 2 + 1e-9, 0.25), 2))
+"""The altitude bandwidths :func:`tune` tries, rad/s: up to half the attitude bandwidth (a cascade's time-scale
+separation)."""
+
+
+def tune(bandwidths=BANDWIDTH_GRID, params: QuadParams | None = None, max_overshoot=1.0,
+         vehicle: str | Vehicle = "ideal"):
+    """The fastest altitude bandwidth whose ``hover`` episode (seed 0) on ``vehicle`` overshoots at most
+    ``max_overshoot`` %; the PID is built from ``params`` (default: the vehicle's). Returns (best row or None,
+    rows), a row (w, rise time, overshoot %, settling time, crashed)."""
     from quadhover_env.rollout import rollout
     from quadhover_env.scoring import score
 
+    vehicle = get_vehicle(vehicle)
+    params = vehicle.params if params is None else params
     rows = []
     for w in bandwidths:
-        s = score(rollout(PIDHoverPolicy(params, w), "hover", [0], params))
+        s = score(rollout(PIDHoverPolicy(params, w), "hover", [0], params, vehicle=vehicle))
         rows.append((float(w), float(s["rise_time"][0]), float(s["overshoot"][0]), float(s["settling_time"][0]),
                      float(s["crashed"][0])))
     ok = [r for r in rows if r[2] <= max_overshoot and r[4] == 0 and np.isfinite(r[1])]
@@ -141,7 +194,11 @@ def tune(bandwidths=np.round(np.arange(1.0, ATTITUDE_BANDWIDTH / 2 + 1e-9, 0.25)
 
 
 if __name__ == "__main__":
-    best, table = tune()
+    import sys
+
+    name = sys.argv[1] if len(sys.argv) > 1 else "ideal"
+    best, table = tune(vehicle=name)
+    print(f"PID altitude bandwidth on the {name} vehicle (hover, seed 0)")
     print("| w, rad/s | rise, s | overshoot, % | settling, s | crashed |")
     print("|---:|---:|---:|---:|---:|")
     for row in table:

@@ -24,7 +24,7 @@ from agents.training.atomic import atomic_write_json, atomic_write_text
 from agents.training.config import parse_vehicle
 from agents.training.errors import UserError
 from agents.training.evaluate import scorecard_rows, scorecard_writer, seeds_for, streamed_scores
-from agents.training.policies import check_policy_name, make_policy
+from agents.training.policies import check_policy_name, make_policy, nominal_params
 from agents.training.run_folder import claimed_out
 from agents.training.stats import format_estimate as fmt, stratified_iqm_ci
 from agents.training.validation import (OUT, SEED_MAX, Rule, check_config, check_scenario, flag, integer, names_tuple,
@@ -55,7 +55,8 @@ class CompareConfig:
     seed: int = 0
     """Seed of the first episode."""
     vehicle: str = "ideal"
-    """Vehicle flown by every policy: ideal or realistic (quadhover_env.VEHICLES)."""
+    """Vehicle flown by every policy: ideal, realistic or crazyflie (quadhover_env.VEHICLES); the PID, LQR and
+    fuzzy controllers are built from its parameters."""
     bootstrap: int = 2000
     """Bootstrap resamples for the 95 % intervals."""
     out: str = ""
@@ -164,7 +165,7 @@ def _run(cfg: CompareConfig) -> dict:
         vehicle = parse_vehicle(cfg.vehicle)
     except ValueError as e:
         raise UserError(str(e)) from None
-    policies = {name: make_policy(name) for name in cfg.policies}
+    policies = {name: make_policy(name, nominal_params(vehicle)) for name in cfg.policies}
     start = time.perf_counter()
     out = Path(cfg.out)
     results = {}  # (policy, scenario) -> (its first episode's trajectory, every episode's scores)

@@ -4,8 +4,9 @@ The time-to-beat measurement, shared by ``benchmarks/bench_time_to_beat.py`` and
 ``beat`` objective (``agents.experiments.sweep``):
 
 * a checkpoint **beats** a reference policy (default: the paper-literal fuzzy controller) when,
-  on the ``gust`` scenario's episodes seeded 0-4 (the same for both), it has 0 crashes and both a
-  lower worst-episode gust peak deviation and a lower worst-episode altitude IAE (:func:`beats`);
+  on the ``gust`` scenario's episodes seeded 0-4 (the same for both) of one vehicle (default the
+  ideal one; the reference built from its parameters), it has 0 crashes and both a lower
+  worst-episode gust peak deviation and a lower worst-episode altitude IAE (:func:`beats`);
 * the clock starts just before ``quadhover train`` is launched, so interpreter start-up, imports
   and numba compilation count;
 * every new checkpoint is scored with the trainer **suspended** (SIGSTOP ... SIGCONT): the scoring
@@ -32,7 +33,7 @@ import numpy as np
 from quadhover_env import scoring
 from quadhover_env.rollout import rollout
 
-from agents.training.policies import load_sb3_policy, make_policy
+from agents.training.policies import load_sb3_policy, make_policy, nominal_params
 from agents.training.run_options import read_env_options
 
 GUST_SEEDS = tuple(range(5))
@@ -41,9 +42,10 @@ GUST_SEEDS = tuple(range(5))
 _STEPS_RE = re.compile(r"^rl_model_(\d+)_steps\.zip$")
 
 
-def gust_score(policy) -> dict[str, float]:
-    """Worst gust peak deviation (m), worst IAE (m s) and crash count over the gust episodes seeded 0-4."""
-    s = scoring.score(rollout(policy, "gust", GUST_SEEDS))
+def gust_score(policy, vehicle: str = "ideal") -> dict[str, float]:
+    """Worst gust peak deviation (m), worst IAE (m s) and crash count over the gust episodes seeded 0-4 on
+    ``vehicle`` (a name of quadhover_env.VEHICLES)."""
+    s = scoring.score(rollout(policy, "gust", GUST_SEEDS, vehicle=vehicle))
     peak = s["gust_peak_deviation"]
     return {"peak": float(np.nanmax(peak)) if np.isfinite(peak).any() else float("inf"),
             "iae": float(np.max(s["iae"])), "crashes": int(s["crashed"].sum())}
@@ -54,9 +56,10 @@ def beats(s: dict[str, float], ref: dict[str, float]) -> bool:
     return s["crashes"] == 0 and s["peak"] < ref["peak"] and s["iae"] < ref["iae"]
 
 
-def reference_score(name: str = "fuzzy") -> dict[str, float]:
-    """:func:`gust_score` of a built-in policy (``fuzzy``: the paper-literal fuzzy controller)."""
-    return gust_score(make_policy(name))
+def reference_score(name: str = "fuzzy", vehicle: str = "ideal") -> dict[str, float]:
+    """:func:`gust_score` on ``vehicle`` of a built-in policy (``fuzzy``: the paper-literal fuzzy controller) built
+    from that vehicle's parameters."""
+    return gust_score(make_policy(name, nominal_params(vehicle)), vehicle)
 
 
 @dataclass
@@ -120,17 +123,17 @@ def _new_checkpoints(ckdir: Path, seen: set[int]) -> list[tuple[int, Path]]:
 def watch_training(command: Sequence[str], checkpoint_dir: Path, ref: dict[str, float], seed: int = 0,
                    full: bool = False, env: dict[str, str] | None = None, log: Callable[[str], None] = print,
                    score: Callable[[Path], dict[str, float]] | None = None, stderr_path: Path | None = None,
-                   preexec_fn=None, timeout: float | None = None) -> BeatRun:
+                   preexec_fn=None, timeout: float | None = None, vehicle: str = "ideal") -> BeatRun:
     """Launch ``command`` (a ``quadhover train`` writing checkpoints to ``checkpoint_dir``) and score
     each checkpoint as it appears with the trainer suspended; stop at the first that beats ``ref``.
 
-    ``score(path)`` scores a checkpoint (default: :func:`gust_score` of the loaded model). The
+    ``score(path)`` scores a checkpoint (default: :func:`gust_score` of the loaded model on ``vehicle``). The
     trainer is never left behind: on any exception (SIGTERM included, if it raises) it is killed.
     With ``timeout`` (s), TimeoutError once the run has taken that long (the trainer killed).
     """
     if score is None:
         def score(path: Path) -> dict[str, float]:
-            return gust_score(load_sb3_policy(path))
+            return gust_score(load_sb3_policy(path), vehicle)
 
     command = list(command)
     result = BeatRun(seed, command, load_start=os.getloadavg()[0])

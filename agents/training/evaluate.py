@@ -25,7 +25,7 @@ from quadhover_env.scoring import METRICS, Trajectory, score
 from .atomic import atomic_open, atomic_write, atomic_write_json
 from .config import parse_vehicle
 from .errors import UserError
-from .policies import make_policy
+from .policies import make_policy, nominal_params
 from .run_folder import claimed_out
 from .validation import check_config
 
@@ -43,7 +43,8 @@ class EvaluateConfig:
     seed: int = 0
     """Seed of the first episode."""
     vehicle: str = "ideal"
-    """Vehicle flown: ideal or realistic (quadhover_env.VEHICLES); the policy is not told."""
+    """Vehicle flown: ideal, realistic or crazyflie (quadhover_env.VEHICLES); the PID, LQR and fuzzy controllers
+    are built from its parameters, a trained policy is not told."""
     out: str = ""
     """Output directory: scorecard.csv, scorecard.json, trajectories.npz, config.json. Default runs/evaluate,
     or a fresh runs/evaluate-2, -3, ... if that one holds results (printed); a given one that holds results
@@ -208,7 +209,7 @@ def run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:
 def _run(cfg: EvaluateConfig) -> dict[str, np.ndarray]:
     seeds = seeds_for(cfg.episodes, cfg.seed)
     vehicle = parse_vehicle(cfg.vehicle)
-    policy = make_policy(cfg.policy)
+    policy = make_policy(cfg.policy, nominal_params(vehicle))
     out = Path(cfg.out)
     atomic_write_json(out / "config.json", asdict(cfg))
     parts: list[dict[str, np.ndarray]] = []

@@ -4,7 +4,9 @@ Names: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robus
 
 Every entry returns an object with SB3's ``predict``, so one harness scores them all. A trained SB3
 model is wrapped with the observation normaliser it was trained with (``vecnormalize.pkl`` beside
-the model, as ``quadhover train`` writes it).
+the model, as ``quadhover train`` writes it). The PID, LQR and fuzzy controllers are built from the
+vehicle's :class:`QuadParams`: every command that flies a ``--vehicle`` passes
+:func:`nominal_params` of it (the named vehicle's own, never those of a perturbed or randomised copy).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadhover_env import EnvOptions
+from quadhover_env import EnvOptions, Vehicle, get_vehicle
 from quadhover_env.params import QuadParams
 from quadhover_env.spaces import N_ACTION, N_OBS
 
@@ -162,8 +164,17 @@ def check_policy_name(name: str) -> None:
                         "or MODULE:ATTR (your own: an object with predict, or a factory returning one)")
 
 
+def nominal_params(vehicle: str | Vehicle | None) -> QuadParams:
+    """The :class:`QuadParams` the controllers are built from for ``--vehicle``: the named vehicle's (``None``:
+    the ideal one's). ValueError naming the valid names for an unknown one."""
+    return get_vehicle(vehicle).params
+
+
 def make_policy(name: str, params: QuadParams | None = None):
     """A ``predict`` policy from a built-in name, a path to a model .zip, or ``MODULE:ATTR``.
+
+    ``params``: the vehicle the classical and fuzzy controllers are built for (default: the paper's
+    ``QuadParams()``); pass :func:`nominal_params` of the experiment's vehicle. A trained model ignores it.
 
     ``MODULE:ATTR`` (say ``my_ctrl:make``) imports MODULE from the current directory or the installed
     packages and takes its attribute ATTR: an object with SB3's ``predict``, or a factory returning

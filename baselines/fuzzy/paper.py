@@ -35,7 +35,7 @@ observation ``O.EZ``) and ``e = angle - 0`` (eqs 33-35), and read
 * **output = generalised force along the positive axis of that coordinate**: for altitude, along
   NED +z (down), i.e. a rotor-speed *decrease* -- the collective rotor-speed change is
   ``u_z = -output``; for roll, pitch and yaw, a torque about body +x, +y, +z, mixed with the signs
-  of eqs (7)-(9) (:mod:`baselines.mixer`).
+  of eqs (7)-(9) on the paper's + layout (on another layout, with that layout's signs: :mod:`baselines.mixer`).
 
 The closed loop is then ``u = f(x - x_target, -x_dot) ~ -(x - x_target) - x_dot``, a PD-like
 restoring law. Because the tables are odd, the reading "error = setpoint - measured, rate =

@@ -43,7 +43,7 @@ from typing import Any
 
 from agents.training.atomic import atomic_write_json
 from agents.training.errors import UserError
-from agents.training.policies import make_policy
+from agents.training.policies import make_policy, nominal_params
 from agents.training.run_folder import RunLock, marker, write_marker
 
 from .spec import (BEAT_OBJECTIVES, Search, SweepSpec, grid_trials, load_spec_file, parse_spec, spec_from_json)
@@ -302,7 +302,8 @@ def score_baselines(out: Path, spec: SweepSpec) -> dict[str, list[dict]]:
         if path.is_file():
             rows[name] = json.loads(path.read_text())
             continue
-        rows[name] = score_policy(make_policy(name), spec.evaluation, {"trial_id": f"baseline-{name}"})
+        policy = make_policy(name, nominal_params(spec.evaluation.vehicle))
+        rows[name] = score_policy(policy, spec.evaluation, {"trial_id": f"baseline-{name}"})
         atomic_write_json(path, rows[name])
     return rows
 

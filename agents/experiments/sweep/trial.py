@@ -211,7 +211,7 @@ def _run(trial: dict[str, Any], sweep_dir: Path, trial_id: str, work: Path) -> d
     if beat is None:
         train_cli(cfg, work / "train.log", timeout)
     else:
-        model, extra = train_to_beat(cfg, beat, work, timeout)
+        model, extra = train_to_beat(cfg, beat, work, timeout, vehicle=evaluation.vehicle)
     train_wall = time.perf_counter() - t0
     if beat is not None and not extra["beat"]:
         extra.update(steps_to_beat=2 * cfg.timesteps, time_to_beat_s=round(2 * train_wall, 2))
@@ -230,19 +230,21 @@ def _run(trial: dict[str, Any], sweep_dir: Path, trial_id: str, work: Path) -> d
     return result
 
 
-def train_to_beat(cfg, beat, work: Path, timeout: float | None = None) -> tuple[Path, dict[str, Any]]:
+def train_to_beat(cfg, beat, work: Path, timeout: float | None = None,
+                  vehicle: str = "ideal") -> tuple[Path, dict[str, Any]]:
     """Train ``cfg`` watched by :func:`agents.experiments.time_to_beat.watch_training`; (model to evaluate, beat
-    fields).
+    fields). The checkpoints and the reference fly the gust episodes of ``vehicle`` (the evaluation's).
 
     The fields are ``beat`` and, if it beat, ``steps_to_beat`` and ``time_to_beat_s``; ``beat.json``
     records every scored checkpoint. RuntimeError if the trainer failed (not killed at a beat).
     """
     from ..time_to_beat import reference_score, watch_training  # only for a spec with a beat section
 
-    ref = reference_score(beat.reference)
+    ref = reference_score(beat.reference, vehicle)
     cmd, env = _train_command(cfg)
     run = watch_training(cmd, work / "train" / "checkpoints", ref, seed=cfg.seed, env=env, log=lambda *_: None,
-                         stderr_path=work / "train.log", preexec_fn=_die_with_parent, timeout=timeout)
+                         stderr_path=work / "train.log", preexec_fn=_die_with_parent, timeout=timeout,
+                         vehicle=vehicle)
     first = run.first_beat
     if run.returncode != 0 and not (first is not None and run.returncode == -signal.SIGKILL):
         tail = " | ".join(run.stderr.strip().splitlines()[-3:])
