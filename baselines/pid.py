@@ -111,8 +111,7 @@ class PIDHoverPolicy:
         w = self.bandwidth
         self.kp, self.ki, self.kd = w**2, INTEGRAL_RATIO * w**3, 2 * w
         self._gains = command_gains(params)  # torque per rad/s of roll, pitch, yaw command (the layout's)
-        self._lag = motor_lag.has_lag(params)
-        self.lag_target = LAG_TARGET
+        self._lag = motor_lag.has_lag(params)  # attitude commands through the lag compensation
         self.env_kwargs: dict = {}
         """``gym.make`` keywords it must be flown with (none: it reads the plain 12-number observation)."""
 
@@ -120,7 +119,7 @@ class PIDHoverPolicy:
         return f"PIDHoverPolicy(bandwidth={self.bandwidth})"
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """SB3-style: ``(actions, integrator)``; actions (4,) or (N, 4) float32 in [-1, 1]."""
+        """SB3-style: ``(actions, state)``; actions (4,) or (N, 4) float32 in [-1, 1], the state (N, 3) or (N, 6)."""
         obs = check_observation(observation)
         batch = obs.reshape(-1, obs.shape[-1])
         prm = self.params
@@ -159,7 +158,7 @@ class PIDHoverPolicy:
             estimate = motor_lag.start_or_resume(None if memory is None else memory[:, 3:], episode_start,
                                                  len(batch))
             wanted = np.stack([roll, pitch, yaw], axis=1)
-            roll, pitch, yaw = motor_lag.lead(wanted, estimate, prm, self.lag_target).T
+            roll, pitch, yaw = motor_lag.lead(wanted, estimate, prm, LAG_TARGET).T
             action = mix_to_action(collective, roll, pitch, yaw, prm).astype(np.float32)
             estimate = motor_lag.advance(estimate, action_to_omega(action.astype(np.float64), prm.max_omega), prm)
             carried += list(estimate.T)
