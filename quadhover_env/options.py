@@ -31,7 +31,7 @@ from .reward import RewardWeights, reward_weights as resolve_reward_weights
 from .scenarios import SCENARIOS, Scenario, get_scenario
 from .validation import check_int
 from .presets import VEHICLES, get_vehicle
-from .vehicle import Vehicle
+from .vehicle import MIN_THRUST_TO_WEIGHT, Vehicle
 
 __all__ = ["EnvOptions", "ROLES", "MAX_ACTION_HISTORY", "MAX_FRAME_SKIP", "MAX_SUBSTEPS", "SUBSTEPS",
            "policy_options"]
@@ -235,12 +235,16 @@ def _randomize_json(randomize: Randomization | None):
         return None
     if RANDOMIZATIONS.get(randomize.name) == randomize:
         return randomize.name
-    return {"name": randomize.name, "ranges": randomize.as_dict()}
+    out = {"name": randomize.name, "ranges": randomize.as_dict()}
+    if randomize.min_thrust_to_weight != MIN_THRUST_TO_WEIGHT:
+        out["min_thrust_to_weight"] = randomize.min_thrust_to_weight
+    return out
 
 
 def _randomize_from_json(data):
-    if isinstance(data, Mapping) and set(data) == {"name", "ranges"}:
-        return Randomization.from_dict(data["ranges"], name=str(data["name"]))
+    if isinstance(data, Mapping) and set(data) in ({"name", "ranges"}, {"name", "ranges", "min_thrust_to_weight"}):
+        return Randomization.from_dict(data["ranges"], name=str(data["name"]),
+                                       min_thrust_to_weight=data.get("min_thrust_to_weight", MIN_THRUST_TO_WEIGHT))
     return data  # None, a preset's name, or a plain {field: range} dict
 
 

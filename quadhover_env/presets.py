@@ -14,34 +14,59 @@ from .vehicle import RotorAero, SensorNoise, Vehicle
 
 __all__ = ["REALISTIC", "CRAZYFLIE", "VEHICLES", "get_vehicle"]
 
-# ---- presets -----------------------------------------------------------------------------------
+# ---- the realistic vehicle ---------------------------------------------------------------------------
 _PAPER = QuadParams()
-_REALISTIC_MOTOR_TAU = 0.05
-_REALISTIC_K_D = 1.6e-4
-_REALISTIC_ROTOR_SHARE = 4.0 * _PAPER.hover_omega * _REALISTIC_K_D  # N per m/s carried by rotor drag at hover
+_THRUST_TO_WEIGHT = 2.0
+_FLAP_PER_AIRSPEED = 2.723e-3  # rad of disc tilt per m/s of edgewise airspeed at hover (Pounds/Corke)
+_K_D = _PAPER.b * _PAPER.hover_omega * _FLAP_PER_AIRSPEED  # the tilted thrust b w_h^2 a1s as k_d w_h v
+_HOVER_THRUST = _PAPER.weight
 
 REALISTIC = Vehicle(
-    params=dataclasses.replace(_PAPER, motor_tau=_REALISTIC_MOTOR_TAU,
-                               drag_xy=_PAPER.drag_xy - _REALISTIC_ROTOR_SHARE),
+    params=dataclasses.replace(
+        _PAPER,
+        omega_max=_PAPER.hover_omega * math.sqrt(_THRUST_TO_WEIGHT),
+        motor_tau=0.05, motor_tau_down=0.075,
+        drag_xy=_PAPER.drag_xy - 4.0 * _PAPER.hover_omega * _K_D,
+    ),
     delay_steps=2,
-    sensor=SensorNoise(position=0.01, angle=math.radians(0.5), velocity=0.05, rate=0.05,
-                       bias_angle=math.radians(0.5)),
-    aero=RotorAero(k_d=_REALISTIC_K_D, k_z=0.0, k_flap=6e-6, hub_height=0.05),
+    sensor=SensorNoise(position=0.01, angle=math.radians(0.2), velocity=0.03, rate=3.4e-3,
+                       bias_angle=math.radians(0.5), bias_rate=math.radians(0.5),
+                       tau_position=0.5, tau_angle=0.5, tau_velocity=0.2, tau_rate=0.0),
+    aero=RotorAero(k_d=_K_D, k_z=0.0, k_flap=0.0, hub_height=0.007,
+                   frame_drag_xy=0.005 * (_PAPER.m / 0.5) ** (2 / 3), frame_drag_z=0.01 * (_PAPER.m / 0.5) ** (2 / 3),
+                   k_h=3.39e-3 * (_PAPER.rotor_radius / 0.10) ** 2),
+    ground_effect=True,
+    trim_torque=(0.0015 * _HOVER_THRUST, -0.003 * _HOVER_THRUST, 0.0),
 )
-"""The paper's 4.34 kg vehicle with the imperfections of a real one (docs/physics.md, "The realistic vehicle").
+"""The paper's 4.34 kg vehicle with the imperfections of a real one. Every number and its source
+(docs/physics.md, "The realistic vehicle", has the table):
 
-* ``motor_tau`` 50 ms: PX4's SIH simulator default ``SIH_T_TAU`` = 0.05 s (RotorPy's
-  ``px4_sihsim_quadx_params``); RotorPy's Crazyflie uses 72 ms; real motors span 20-150 ms.
-* ``delay_steps`` 2 (20 ms): estimator + radio/bus latency of a typical flight stack.
-* sensor noise 1 cm, 0.5 deg, 5 cm/s, 0.05 rad/s (a motion-capture or VIO estimate and a MEMS gyro)
-  and a 0.5 deg attitude bias per episode (IMU mounting misalignment).
-* rotor drag k_d = 1.6e-4 N/(rad/s m/s) per rotor, between RotorPy's Crazyflie and Hummingbird per
-  kg of vehicle; at hover it carries 0.58 N/(m/s) of the paper's 1.0 N/(m/s) linear drag, so
-  ``drag_xy`` is lowered by that much and the total horizontal drag at hover is unchanged.
-* blade flapping k_flap = 6e-6 N.m/(rad/s m/s) and hub 5 cm above the centre of mass: our estimate
-  (a disc tilt of ~0.01 rad per m/s of airspeed, Mahony, Kumar and Corke, IEEE RAM 2012, times
-  thrust x hub height); with rotor drag at the hub it gives a 0.05 N.m pitching moment per m/s of
-  horizontal wind, which in moderate Dryden turbulence (sigma ~ 1.3 m/s) tilts the airframe.
+* thrust-to-weight 2.0 (``omega_max`` = sqrt(2) x the hover speed, 1281.97 rad/s): a heavy
+  quadrotor's range is 1.8-2.5 (the simulators RotorPy, crazyflow, gym-pybullet-drones and
+  Learning-to-Fly sit at 1.35-3.3); the paper's 4.4 is racing-quad headroom.
+* motors: spin-up ``motor_tau`` 50 ms (PX4's SIH default ``SIH_T_TAU``); spin-down ``motor_tau_down``
+  75 ms: slower, as a rotor without active braking slows on drag alone (Learning-to-Fly identifies
+  4.5x on the Crazyflie's brushed motors; braking ESCs come close to 1x; 1.5x is an estimate between).
+* ``delay_steps`` 2 (20 ms): estimator + bus latency of a typical flight stack.
+* sensors: a fused position estimate 1 cm, attitude 0.2 deg, velocity 3 cm/s, their errors
+  correlated over 0.5 s / 0.5 s / 0.2 s (first-order Gauss-Markov; the time scale of the
+  estimator's filter -- an estimate, no published figure); a MEMS gyro's white noise 3.4e-3 rad/s
+  (BMI088, 0.014 deg/s/sqrt(Hz) over ~50 Hz) and a 0.5 deg/s bias per episode (its zero-rate offset,
+  +-1 deg/s in the datasheet); a 0.5 deg attitude bias per episode (IMU mounting).
+* rotor drag and flapping from one model, the blade flapping of Pounds et al. / Corke's ``uav.py``:
+  the disc tilts a1s = 2.723e-3 rad per m/s of edgewise airspeed at hover, so each rotor's thrust
+  b w_h^2 gains a horizontal part b w_h^2 a1s per m/s, written as RotorPy's H force k_d w v with
+  k_d = b w_h a1s = 3.197e-5, acting at the hub 7 mm above the centre of mass (Corke's ``h``);
+  k_flap = 0 (no second, separate flapping moment: its moment is that of the H force at the hub).
+  ``drag_xy`` is lowered by the rotors' share at hover (4 w_h k_d = 0.116 N/(m/s)), so the total
+  linear horizontal drag at hover stays the paper's 1 N/(m/s).
+* frame drag: RotorPy's Hummingbird (0.5 kg: 0.005 / 0.01 N/(m/s)^2) scaled by (mass ratio)^(2/3),
+  a geometrically similar frame's area: 0.021 / 0.042 N/(m/s)^2.
+* translational lift: the Hummingbird's k_h = 3.39e-3 N/(m/s)^2 per rotor scaled by disc area
+  (rotor radius 0.165 m vs 0.10 m): 9.2e-3 N/(m/s)^2 (0.8 % more thrust at 3 m/s).
+* ground effect on (Cheeseman-Bennett, rotor radius 0.165 m: +6.7 % thrust with the discs one radius up).
+* trim torque: a centre-of-mass offset of 3 mm forward and 1.5 mm right at hover thrust
+  (tau = (c_y T, -c_x T, 0) = (0.064, -0.128, 0) N.m; an estimate of a carefully balanced airframe).
 """
 
 VEHICLES: dict[str, Vehicle] = {"ideal": Vehicle(), "realistic": REALISTIC}

@@ -25,17 +25,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle import DESCRIPTION_KEYS, Vehicle
+from .vehicle import DESCRIPTION_KEYS, MIN_THRUST_TO_WEIGHT, Vehicle
 
 __all__ = ["Range", "Randomization", "RANDOMIZATIONS", "FIELDS", "get_randomization"]
 
 _COLUMN = {k: j for j, k in enumerate(DESCRIPTION_KEYS)}
 _INERTIA_COLUMNS = [_COLUMN[k] for k in ("Ix", "Iy", "Iz")]
 _NOISE_COLUMNS = [j for k, j in _COLUMN.items() if k.startswith("noise_") and not k.startswith("noise_tau_")]
-_PARAM_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau")
-_AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height")
-FIELDS = (*_PARAM_FIELDS, "inertia", *_AERO_FIELDS, "delay_steps", "noise")
-"""Randomisable fields, in draw order."""
+_PARAM_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau", "motor_tau_down",
+                 "rotor_radius")
+_AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height", "frame_drag_xy", "frame_drag_z", "k_h")
+_TRIM_FIELDS = tuple(f"trim_{kind}_{axis}" for kind in ("force", "torque") for axis in "xyz")
+FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau", "inertia", "k_d", "k_z", "k_flap",
+          "hub_height", "delay_steps", "noise", "motor_tau_down", "rotor_radius", "frame_drag_xy", "frame_drag_z",
+          "k_h", *_TRIM_FIELDS, "thrust_to_weight")
+"""Randomisable fields, in draw order (fields added later come last, so a distribution over the older
+ones draws as it did). ``thrust_to_weight`` sets the motor limit omega_max = sqrt(T/W m g / 4 b) from
+the drawn m and b; the ``trim_*`` fields (body-frame N and N.m) may be negative."""
+assert set(FIELDS) == {*_PARAM_FIELDS, *_AERO_FIELDS, *_TRIM_FIELDS, "inertia", "delay_steps", "noise",
+                       "thrust_to_weight"}
 
 
 def _real(value) -> bool:
@@ -92,8 +100,14 @@ class Randomization:
 
     ranges: tuple[tuple[str, Range], ...] = ()
     name: str = "custom"
+    min_thrust_to_weight: float = MIN_THRUST_TO_WEIGHT
+    """Refuse (ValueError) a distribution whose worst vehicle has a thrust-to-weight ratio below this (>= 1)."""
 
     def __post_init__(self) -> None:
+        floor = self.min_thrust_to_weight
+        if not (_real(floor) and floor >= 1.0):
+            raise ValueError(f"Randomization.min_thrust_to_weight must be a number >= 1, got {floor!r}")
+        object.__setattr__(self, "min_thrust_to_weight", float(floor))
         seen = set()
         for item in self.ranges:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[1], Range)):
@@ -114,15 +128,20 @@ class Randomization:
                 if math.ceil(lo) > math.floor(hi) or lo < 0:
                     raise ValueError(f"randomize['delay_steps']: ({lo!r}, {hi!r}) holds no whole number of "
                                      "steps >= 0; e.g. (0, 3)")
-            elif not rng.relative and rng.low < 0:
+            elif key == "thrust_to_weight":
+                if rng.relative or rng.low < 1.0:
+                    raise ValueError(f"randomize['thrust_to_weight'] must be an absolute range >= 1 (a vehicle below "
+                                     f"1 cannot hover), e.g. (1.8, 2.5); got {rng!r}")
+            elif not rng.relative and rng.low < 0 and key not in _TRIM_FIELDS:
                 raise ValueError(f"randomize[{key!r}]: absolute low {rng.low!r} must be >= 0")
 
     @classmethod
-    def from_dict(cls, spec: Mapping, name: str = "custom") -> Randomization:
+    def from_dict(cls, spec: Mapping, name: str = "custom",
+                  min_thrust_to_weight: float = MIN_THRUST_TO_WEIGHT) -> Randomization:
         """From ``{field: (low, high) | {"relative": (lo, hi)} | {"absolute": (lo, hi)} | Range}``."""
         if not isinstance(spec, Mapping):
             raise ValueError(f"randomize must be a dict of field -> range, got {spec!r}")
-        return cls(tuple((str(k), _parse_range(str(k), v)) for k, v in spec.items()), name)
+        return cls(tuple((str(k), _parse_range(str(k), v)) for k, v in spec.items()), name, min_thrust_to_weight)
 
     def as_dict(self) -> dict:
         """JSON-ready form (the inverse of :meth:`from_dict`)."""
@@ -138,42 +157,49 @@ class Randomization:
 
     # ---- sampling ---------------------------------------------------------------------------
     def _bounds(self, key: str, rng: Range, base: Vehicle) -> tuple[float, float]:
-        if key == "inertia" or key == "noise":
+        if key in ("inertia", "noise", "thrust_to_weight"):
             return rng.bounds(1.0)
         if key in _PARAM_FIELDS:
-            return rng.bounds(float(getattr(base.params, key)))
+            return rng.bounds(float(base.describe()[key]))
         if key in _AERO_FIELDS:
             return rng.bounds(float(getattr(base.aero, key)))
+        if key in _TRIM_FIELDS:
+            return rng.bounds(float(base.describe()[key]))
         return rng.bounds(float(base.delay_steps))
 
+    def worst_thrust_to_weight(self, base: Vehicle) -> float:
+        """The lowest thrust-to-weight ratio of the support around ``base``: its ``thrust_to_weight`` range's
+        low end, else the heaviest, weakest corner (m at its high end, b at its low end) at the motor limit."""
+        bounds = {key: self._bounds(key, rng, base) for key, rng in self.ranges}
+        if "thrust_to_weight" in bounds:
+            return bounds["thrust_to_weight"][0]
+        p = base.params
+        m, b = bounds.get("m", (p.m, p.m))[1], bounds.get("b", (p.b, p.b))[0]
+        if m <= 0 or b <= 0:
+            raise ValueError("randomize: m and b must stay > 0 over their ranges")
+        limit = math.sqrt(m * p.g / (4.0 * b)) + 1000.0 if p.omega_max is None else p.max_omega
+        return 4.0 * b * limit**2 / (m * p.g)
+
     def check(self, base: Vehicle) -> None:
-        """ValueError if a vehicle in the support cannot be built or cannot hover within its motor limit."""
+        """ValueError if a vehicle in the support cannot be built or its thrust-to-weight ratio falls below
+        :attr:`min_thrust_to_weight`."""
+        for key, rng in self.ranges:
+            lo, hi = self._bounds(key, rng, base)
+            if lo < 0 and key not in ("delay_steps", *_TRIM_FIELDS):
+                raise ValueError(f"randomize[{key!r}] reaches {lo!r} < 0 for this vehicle")
+        worst = self.worst_thrust_to_weight(base)
+        if worst < self.min_thrust_to_weight:
+            what = ("its thrust_to_weight range starts" if "thrust_to_weight" in dict(self.ranges)
+                    else "the heaviest vehicle with the weakest rotors (m at its high end, b at its low end) has")
+            raise ValueError(f"randomize: thrust-to-weight {worst:.3f} below min_thrust_to_weight "
+                             f"{self.min_thrust_to_weight:g}: {what} {worst:.3f}; narrow the m or b range, raise the "
+                             "thrust_to_weight range, or pass Randomization(min_thrust_to_weight=...)")
         row = np.array([list(base.describe().values())])
         for end in (0.0, np.nextafter(1.0, 0.0)):  # every field at its low end, then at its high end
             try:
                 Vehicle.from_description(self.draw(row, np.full((1, len(self.ranges)), end))[0])
             except ValueError as e:
-                if "cannot hover" in str(e):
-                    break  # reported below with the corner that matters
                 raise ValueError(f"randomize: a vehicle in the support is invalid ({e}); narrow the ranges") from None
-        corner: dict[str, float] = {}
-        for key, rng in self.ranges:
-            lo, hi = self._bounds(key, rng, base)
-            if lo < 0 and key != "delay_steps":
-                raise ValueError(f"randomize[{key!r}] reaches {lo!r} < 0 for this vehicle")
-            if key in ("m", "b"):
-                corner[key] = hi if key == "m" else lo  # heaviest, weakest: the hardest to hold up
-        if corner:
-            p = base.params
-            m, b = corner.get("m", p.m), corner.get("b", p.b)
-            hover = math.sqrt(m * p.g / (4.0 * b))
-            limit = p.max_omega if p.omega_max is not None else None
-            if b <= 0 or m <= 0:
-                raise ValueError("randomize: m and b must stay > 0 over their ranges")
-            if limit is not None and hover >= limit:
-                raise ValueError(f"randomize: the vehicle with m={m:.4g} kg and b={b:.4g} cannot hover within its "
-                                 f"motor limit (needs {hover:.1f} rad/s, omega_max {limit:.1f}); "
-                                 f"narrow the m or b range")
 
     def draw(self, base: np.ndarray, u: np.ndarray, floating_limit: np.ndarray | None = None) -> np.ndarray:
         """Vehicle descriptions (R, F) drawn around the base descriptions ``base`` (R, F).
@@ -184,9 +210,13 @@ class Randomization:
         hover speed + 1000 rad/s (``omega_max=None``), recomputed from the drawn m and b.
         """
         out = np.array(base, dtype=np.float64, copy=True)
+        keys = dict(self.ranges)
+        ratio = None
         for c, (key, r) in enumerate(self.ranges):
             uc = u[:, c]
-            if key == "delay_steps":
+            if key == "thrust_to_weight":
+                ratio = r.low + (r.high - r.low) * uc
+            elif key == "delay_steps":
                 first, last = math.ceil(r.low), math.floor(r.high)
                 out[:, _COLUMN[key]] = first + np.minimum(np.floor(uc * (last - first + 1)), last - first)
             elif key in ("inertia", "noise"):
@@ -197,10 +227,17 @@ class Randomization:
                 j = _COLUMN[key]
                 lo, hi = (base[:, j] * (1.0 + r.low), base[:, j] * (1.0 + r.high)) if r.relative else (r.low, r.high)
                 out[:, j] = lo + (hi - lo) * uc
-        if floating_limit is not None and np.any(floating_limit):
+        if "motor_tau" in keys and "motor_tau_down" not in keys:  # a spin-down equal to spin-up follows it
+            tied = base[:, _COLUMN["motor_tau_down"]] == base[:, _COLUMN["motor_tau"]]
+            out[tied, _COLUMN["motor_tau_down"]] = out[tied, _COLUMN["motor_tau"]]
+        m, g, b = out[:, _COLUMN["m"]], out[:, _COLUMN["g"]], out[:, _COLUMN["b"]]
+        if ratio is not None:
+            out[:, _COLUMN["omega_max"]] = np.sqrt(ratio * m * g / (4.0 * b))
+        elif floating_limit is not None and np.any(floating_limit):
             rows = np.flatnonzero(floating_limit)
-            m, g, b = out[rows, _COLUMN["m"]], out[rows, _COLUMN["g"]], out[rows, _COLUMN["b"]]
-            out[rows, _COLUMN["omega_max"]] = np.sqrt(m * g / (4.0 * b)) + 1000.0
+            out[rows, _COLUMN["omega_max"]] = np.sqrt(m[rows] * g[rows] / (4.0 * b[rows])) + 1000.0
+        out[:, _COLUMN["min_thrust_to_weight"]] = np.minimum(base[:, _COLUMN["min_thrust_to_weight"]],
+                                                             self.min_thrust_to_weight)
         return out
 
     def sample(self, base: Vehicle, rng: np.random.Generator) -> Vehicle:
@@ -219,14 +256,23 @@ RANDOMIZATIONS: dict[str, Randomization] = {
         "d": {"relative": (-0.05, 0.05)},
         "drag_xy": {"relative": (-0.3, 0.3)},
         "drag_z": {"relative": (-0.3, 0.3)},
-        "motor_tau": (0.02, 0.1),
+        "motor_tau": (0.03, 0.08),
+        "motor_tau_down": (0.04, 0.15),
         "k_d": {"relative": (-0.5, 0.5)},
-        "k_flap": {"relative": (-0.5, 0.5)},
-        "delay_steps": (0, 3),
+        "hub_height": (0.0, 0.03),
+        "frame_drag_xy": {"relative": (-0.5, 0.5)},
+        "frame_drag_z": {"relative": (-0.5, 0.5)},
+        "delay_steps": (1, 3),
         "noise": (0.5, 2.0),
+        "trim_force_x": (-1.0, 1.0),
+        "trim_force_y": (-1.0, 1.0),
+        "trim_torque_x": (-0.2, 0.2),
+        "trim_torque_y": (-0.2, 0.2),
+        "trim_torque_z": (-0.02, 0.02),
+        "thrust_to_weight": (1.8, 2.5),
     }, name="realistic"),
     "wide": Randomization.from_dict({
-        "m": {"relative": (-0.25, 0.55)},
+        "m": {"relative": (-0.25, 0.35)},
         "inertia": {"relative": (-0.35, 0.6)},
         "b": {"relative": (-0.25, 0.1)},
         "k": {"relative": (-0.2, 0.2)},
@@ -234,20 +280,34 @@ RANDOMIZATIONS: dict[str, Randomization] = {
         "drag_xy": {"relative": (-0.3, 0.3)},
         "drag_z": {"relative": (-0.3, 0.3)},
         "motor_tau": (0.0, 0.12),
-        "k_d": (0.0, 3.2e-4),
-        "k_flap": (0.0, 1.2e-5),
+        "motor_tau_down": (0.0, 0.25),
+        "k_d": (0.0, 6.4e-5),
+        "hub_height": (0.0, 0.05),
+        "frame_drag_xy": (0.0, 0.042),
+        "frame_drag_z": (0.0, 0.084),
         "delay_steps": (0, 6),
         "noise": (0.0, 2.5),
+        "trim_force_x": (-2.0, 2.0),
+        "trim_force_y": (-2.0, 2.0),
+        "trim_torque_x": (-0.4, 0.4),
+        "trim_torque_y": (-0.4, 0.4),
+        "trim_torque_z": (-0.04, 0.04),
+        "thrust_to_weight": (1.5, 3.0),
     }, name="wide"),
 }
-"""Frozen distributions. ``realistic``: mass +-20 %, inertia x0.7-1.3, thrust coefficient +-10 %, drag
-torque coefficient +-20 %, arm +-5 %, linear drags +-30 %, motor time constant 20-100 ms, rotor drag
-and flapping +-50 %, delay 0-3 steps, sensor noise x0.5-2 (of the base vehicle's; use it with
-``vehicle="realistic"``, whose noise is not zero). ``wide``: the training distribution of the
-robust policy, around ``vehicle="realistic"``: a margin beyond every vehicle row of the robustness
-grid (mass -25..+55 %, inertia x0.65-1.6, thrust coefficient -25..+10 %, motor lag 0-120 ms, delay
-0-6 steps, sensor noise x0-2.5, rotor drag and flapping 0-2x the realistic preset's), so the ideal
-vehicle and every single perturbation of the grid lie inside it."""
+"""Frozen distributions, around ``vehicle="realistic"`` (the noise scales the base vehicle's, so use
+them with a vehicle whose noise is not zero). ``realistic``: mass +-20 %, inertia x0.7-1.3, thrust
+coefficient +-10 %, drag torque coefficient +-20 %, arm +-5 %, linear drags +-30 %, thrust-to-weight
+1.8-2.5 (the heavy-quadrotor range; the motor limit follows the drawn mass and thrust
+coefficient), spin-up 30-80 ms and spin-down 40-150 ms, rotor and frame drag +-50 %, hub 0-3 cm above
+the centre of mass, delay 1-3 steps, sensor noise x0.5-2, a trim force up to +-1 N (mg/40) and a trim
+torque up to +-0.2 N.m in roll and pitch (a centre-of-mass offset up to 4.7 mm) and +-0.02 N.m in
+yaw (Learning-to-Fly draws a constant force and torque every episode). ``wide``: the training
+distribution of the robust policy: a margin beyond every vehicle row of the robustness grid (mass
+-25..+35 %, inertia x0.65-1.6, thrust coefficient -25..+10 %, thrust-to-weight 1.5-3, motor lag 0-120
+ms up and 0-250 ms down, delay 0-6 steps, sensor noise x0-2.5, rotor and frame drag 0-2x the
+realistic preset's, trims twice the ``realistic`` range), so the ideal vehicle's dynamics and every
+single perturbation of the grid lie inside it."""
 
 
 def get_randomization(spec) -> Randomization | None:

@@ -29,7 +29,7 @@ from .validation import check_int
 from .vehicle import DESCRIPTION_KEYS, N_SENSOR, P, Vehicle
 from .wind import NoWind
 
-__all__ = ["HoverSimulator", "check_action", "per_copy_scenarios"]
+__all__ = ["HoverSimulator", "check_action", "per_copy_scenarios", "thrust_to_weight"]
 
 
 def per_copy_scenarios(scenario, num_envs: int) -> tuple[Scenario, ...]:
@@ -222,17 +222,26 @@ class HoverSimulator:
     def vehicle_info(self, i: int | None = None, rows=None):
         """``info["vehicle"]``: {name: float} for copy ``i``, or {name: (N,) array} for all copies.
 
-        With ``rows`` (indices), only those copies' entries are filled (the rest are 0): what an
-        autoreset step reports, under its ``_vehicle`` mask, at a cost that grows with the resets only.
+        The description's columns (:data:`~quadhover_env.vehicle.DESCRIPTION_KEYS`) and the derived
+        ``thrust_to_weight`` (4 b omega_max^2 / m g). With ``rows`` (indices), only those copies' entries
+        are filled (the rest are 0): what an autoreset step reports, under its ``_vehicle`` mask, at a
+        cost that grows with the resets only.
         """
         if i is not None:
-            return {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+            out = {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+            out["thrust_to_weight"] = float(thrust_to_weight(self.description[i]))
+            return out
         if rows is None:
             columns = self.description.T.copy()
         else:
             columns = np.zeros((len(self.description_keys), self.num_envs))
             columns[:, rows] = self.description[rows].T
-        return dict(zip(self.description_keys, columns))
+        out = dict(zip(self.description_keys, columns))
+        ratio = np.zeros(self.num_envs)
+        ratio[slice(None) if rows is None else rows] = thrust_to_weight(self.description if rows is None
+                                                                        else self.description[rows])
+        out["thrust_to_weight"] = ratio
+        return out
 
     def reset(self, index: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Start new episodes for the vehicles in ``index``; vehicle index[j] draws only from rngs[j]."""
@@ -298,6 +307,12 @@ class HoverSimulator:
                 for rows, process in self._blowing:
                     winds[j, rows] = process.velocity(t[rows])
         kernel.step(self.fleet, self._io, action, self.chunks)
+
+
+def thrust_to_weight(description: np.ndarray) -> np.ndarray:
+    """Maximum thrust over weight, 4 b omega_max^2 / (m g), of description rows (..., F)."""
+    d = np.asarray(description)
+    return 4.0 * d[..., P.b] * d[..., P.omega_max] ** 2 / (d[..., P.m] * d[..., P.g])
 
 
 def check_action(action, num_envs: int | None) -> np.ndarray:

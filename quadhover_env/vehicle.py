@@ -198,7 +198,7 @@ class Vehicle:
             raise ValueError(f"Vehicle.min_thrust_to_weight must be a number >= 1, got {floor!r}")
         object.__setattr__(self, "min_thrust_to_weight", float(floor))
         tw = self.params.thrust_to_weight
-        if tw < floor:
+        if tw < floor * (1.0 - 1e-12):  # a ratio set to the floor exactly may come back a rounding below it
             raise ValueError(
                 f"Vehicle: thrust-to-weight {tw:.3f} is below min_thrust_to_weight {floor:g} (max thrust "
                 f"{4 * self.params.b * self.params.max_omega ** 2:.4g} N for a weight of {self.params.weight:.4g} N): "

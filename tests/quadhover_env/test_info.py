@@ -101,7 +101,7 @@ def check_copies_are_single_envs(scenarios, scenario_arg, mode, steps=120, seed=
     resets = crashes = 0
     for t in range(steps):
         actions = np.clip(HOVER + rng.normal(0.0, 0.2, (n, 4)), -1, 1)
-        actions[0, [0, 2]] = (0.5, -0.5)  # copy 0 rolls over: crash after crash
+        actions[0] = (1.0, 1.0, -1.0, 1.0)  # copy 0 (any thrust-to-weight >= 1.5) rolls over: crash after crash
         vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
         for i, env in enumerate(singles):
             where = f"step {t}, copy {i}, {mode}"

@@ -297,7 +297,7 @@ def test_vehicle_redrawn_at_each_reset_and_recorded_in_info():
     ({"m": {"relative": (-1.5, 0.2)}}, "must be > -1"),
     ({"motor_tau": (-0.1, 0.1)}, ">= 0"),
     ({"m": (float("nan"), 1.0)}, "finite"),
-    ({"m": {"relative": (0.0, 4.0)}, "b": {"relative": (-0.5, 0.0)}}, "cannot hover within its motor limit"),
+    ({"m": {"relative": (0.0, 4.0)}, "b": {"relative": (-0.5, 0.0)}}, "thrust-to-weight"),
 ])
 def test_bad_randomization_is_a_clear_value_error(spec, match):
     with pytest.raises(ValueError, match=match):
