@@ -312,7 +312,8 @@ class HoverSimulator:
 def thrust_to_weight(description: np.ndarray) -> np.ndarray:
     """Maximum thrust over weight, 4 b omega_max^2 / (m g), of description rows (..., F)."""
     d = np.asarray(description)
-    return 4.0 * d[..., P.b] * d[..., P.omega_max] ** 2 / (d[..., P.m] * d[..., P.g])
+    with np.errstate(over="ignore", invalid="ignore"):  # a vehicle whose numbers overflow reports inf or NaN
+        return 4.0 * d[..., P.b] * d[..., P.omega_max] ** 2 / (d[..., P.m] * d[..., P.g])
 
 
 def check_action(action, num_envs: int | None) -> np.ndarray:
