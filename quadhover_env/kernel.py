@@ -60,6 +60,7 @@ checks the next process flies it).
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numba
@@ -73,7 +74,7 @@ from .spaces import O
 from .state import S
 from .vehicle import P
 
-__all__ = ["PARALLEL_MIN_ENVS", "Fleet", "StepIO", "end_code", "integrate", "observe", "observe_measured",
+__all__ = ["PARALLEL_MIN_ENVS", "D", "Fleet", "StepIO", "derive", "end_code", "integrate", "observe", "observe_measured",
            "parallel_chunks", "step"]
 
 
@@ -104,8 +105,24 @@ class Fleet(NamedTuple):
     """(N,) uint64: each episode's sensor-noise key (the counter is the period number)."""
     drift: np.ndarray
     """(N, 12) the time-correlated (Gauss-Markov) part of each vehicle's sensor noise; written."""
+    derived: np.ndarray
+    """(N, len(D)) each vehicle's constants derived from its row for the sub-step and control period
+    (:func:`derive`): the motor lag's coefficients and the sensor's Gauss-Markov factors."""
     last: np.ndarray
     """(N, 4) the previous clipped actions (kept only with an ``action_rate`` weight); written."""
+
+
+class D(IntEnum):
+    """Columns of ``Fleet.derived``: the motor lag's coefficients for spinning up (7 from ``LAG_UP``) and
+    down (7 from ``LAG_DOWN``), :func:`~quadhover_env.motor.lag_coefficients` of the sub-step; per sensor
+    group (:class:`~quadhover_env.vehicle.SN`) the Gauss-Markov factor a = exp(-dt / tau) (from
+    ``MARKOV_A``) and the innovation's std sqrt(1 - a^2) std (from ``MARKOV_SPREAD``)."""
+
+    LAG_UP = 0
+    LAG_DOWN = 7
+    MARKOV_A = 14
+    MARKOV_SPREAD = 18
+    END = 22
 
 
 class StepIO(NamedTuple):
@@ -368,12 +385,18 @@ def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, subs
 
 
 @_jit
-def _integrate_row(i, state, command, motor, wind, vehicle, h, substeps, work):
+def _coefficients(c, first):
+    """The 7 lag coefficients of row ``c`` of ``Fleet.derived`` from column ``first``, as a tuple."""
+    return (c[first], c[first + 1], c[first + 2], c[first + 3], c[first + 4], c[first + 5], c[first + 6])
+
+
+@_jit
+def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps, work):
     """Vehicle i over one control period under ``wind`` (N, 3) (its rotor speeds ``motor[i]`` updated);
     returns its impact speed. The stages its description switches off are skipped."""
     row = vehicle[i]
-    tau_up, tau_down = row[P.motor_tau], row[P.motor_tau_down]
-    lag = (tau_up > 0.0 or tau_down > 0.0, _lag_coefficients(tau_up, h), _lag_coefficients(tau_down, h))
+    lag = (row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0,
+           _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
     m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
     layout_x = row[P.layout] != 0.0
@@ -464,20 +487,17 @@ def end_code(x, target, impact):
 
 
 @_jit
-def _measure_row(i, obs, vehicle, bias, drift, key, counter, noise, dt):
+def _measure_row(i, obs, vehicle, derived, bias, drift, key, counter, noise):
     """The sensor model on row i of ``obs``: + bias + noise, re-clipped. A group with correlation time
     tau > 0 adds its Gauss-Markov state ``drift[i]`` (counter 0, an episode start: std x normal, its
-    stationary law; after: a drift + sqrt(1 - a^2) std x normal, a = exp(-dt / tau)); tau = 0 adds
-    std x normal (white). The normals are the counter-based ones of (key, counter)."""
+    stationary law; after: a drift + sqrt(1 - a^2) std x normal, a = exp(-dt / tau), from ``derived``);
+    tau = 0 adds std x normal (white). The normals are the counter-based ones of (key, counter)."""
     row = vehicle[i]
     fill_ziggurat_normals(key, counter, noise)
     for g in range(4):  # O groups of 3 (position, angle, velocity, rate) are the sensor's noise columns
         std = row[P.noise_position + g]
         tau = row[P.noise_tau_position + g]
-        a, spread = 0.0, 0.0
-        if tau > 0.0 and counter != 0:
-            a = np.exp(-dt / tau)
-            spread = np.sqrt(-np.expm1(-2.0 * dt / tau)) * std
+        a, spread = derived[i, D.MARKOV_A + g], derived[i, D.MARKOV_SPREAD + g]
         for j in range(3 * g, 3 * g + 3):
             if tau > 0.0:
                 drift[i, j] = std * noise[j] if counter == 0 else a * drift[i, j] + spread * noise[j]
@@ -521,7 +541,7 @@ def _vehicles(lo, hi, fleet, io, action):
     once, slowed the realistic vehicle at frame skip 1)."""
     vehicle, hover_action, sensing, target = fleet.vehicle, fleet.hover_action, fleet.sensing, fleet.target
     state, motor, line, command, steps = fleet.state, fleet.motor, fleet.line, fleet.command, fleet.steps
-    bias, keys, last, drift = fleet.bias, fleet.keys, fleet.last, fleet.drift
+    bias, keys, last, drift, derived = fleet.bias, fleet.keys, fleet.last, fleet.drift, fleet.derived
     wind, weights, obs, reward, code, last_wind = io.wind, io.weights, io.obs, io.reward, io.code, io.last_wind
     substeps = io.substeps
     h = io.dt / substeps
@@ -534,12 +554,13 @@ def _vehicles(lo, hi, fleet, io, action):
         flown = 0
         for f in range(periods):
             effort, change = _command_row(i, action, vehicle, hover_action, steps, line, command, last, track)
-            impact = _integrate_row(i, state, command, motor, _period_wind(wind, f), vehicle, h, substeps, work)
+            impact = _integrate_row(i, state, command, motor, _period_wind(wind, f), vehicle, derived, h, substeps,
+                                    work)
             _observe_row(i, state, target, obs)
             r = _reward_row(obs[i], effort, change, weights)
             code[i] = end_code(state[i], target[i], impact)
             if sensing[i]:
-                _measure_row(i, obs, vehicle, bias, drift, keys[i], np.uint64(steps[i] + 1), noise, io.dt)
+                _measure_row(i, obs, vehicle, derived, bias, drift, keys[i], np.uint64(steps[i] + 1), noise)
             if code[i] == _NON_FINITE:
                 _finite_row(i, obs)
                 r = 0.0
@@ -617,7 +638,8 @@ def _observe_measured(index, fleet, obs):
     for i in index:
         _observe_row(i, named.state, named.target, obs)
         if named.sensing[i]:
-            _measure_row(i, obs, named.vehicle, named.bias, named.drift, named.keys[i], np.uint64(0), noise, 0.0)
+            _measure_row(i, obs, named.vehicle, named.derived, named.bias, named.drift, named.keys[i], np.uint64(0),
+                         noise)
 
 
 def observe_measured(index: np.ndarray, fleet: Fleet, obs: np.ndarray) -> None:
@@ -632,12 +654,39 @@ def _integrate(fleet, wind, dt, substeps):
     h = dt / substeps
     work = _work()
     for i in range(named.state.shape[0]):
-        impact[i] = _integrate_row(i, named.state, named.command, named.motor, wind, named.vehicle, h, substeps, work)
+        impact[i] = _integrate_row(i, named.state, named.command, named.motor, wind, named.vehicle, named.derived, h,
+                                   substeps, work)
     return impact
 
 
 def integrate(fleet: Fleet, wind: np.ndarray, dt: float, substeps: int) -> np.ndarray:
     """Advance ``fleet.state`` and the rotor speeds ``fleet.motor`` in place by ``dt`` under the held
     ``fleet.command`` and ``wind`` (N, 3) (the integrate stage alone; with ``motor_tau`` = 0 the
-    rotors run at the command). Returns each vehicle's largest ground-impact speed, m/s (0 if none)."""
+    rotors run at the command). ``fleet.derived`` is refilled for this ``dt`` first. Returns each
+    vehicle's largest ground-impact speed, m/s (0 if none)."""
+    derive(fleet, np.arange(len(fleet.state)), dt, substeps)
     return _integrate(tuple(fleet), wind, dt, substeps)
+
+
+@_compiled
+def _derive(vehicle, rows, h, dt, derived):
+    for i in rows:
+        row = vehicle[i]
+        up, down = _lag_coefficients(row[P.motor_tau], h), _lag_coefficients(row[P.motor_tau_down], h)
+        for j in range(7):
+            derived[i, D.LAG_UP + j] = up[j]
+            derived[i, D.LAG_DOWN + j] = down[j]
+        for g in range(4):
+            tau, std = row[P.noise_tau_position + g], row[P.noise_position + g]
+            a, spread = 0.0, std
+            if tau > 0.0:
+                a = np.exp(-dt / tau)
+                spread = np.sqrt(-np.expm1(-2.0 * dt / tau)) * std
+            derived[i, D.MARKOV_A + g] = a
+            derived[i, D.MARKOV_SPREAD + g] = spread
+
+
+def derive(fleet: Fleet, rows: np.ndarray, dt: float, substeps: int) -> None:
+    """Fill rows ``rows`` of ``fleet.derived`` from their vehicles' descriptions for the control period
+    ``dt`` and ``substeps`` sub-steps (what a reset or a new vehicle needs before the next step)."""
+    _derive(fleet.vehicle, np.asarray(rows, dtype=np.int64), dt / substeps, dt, fleet.derived)

@@ -123,6 +123,7 @@ class HoverSimulator:
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.drift = np.zeros((n, N_OBS))
+        self._derived = np.zeros((n, int(kernel.D.END)))  # the kernel's per-vehicle constants (kernel.derive)
         """(N, 12) the time-correlated part of each copy's sensor noise (Gauss-Markov state; 0 for white groups)."""
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
         self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (only with an action_rate weight)
@@ -175,7 +176,8 @@ class HoverSimulator:
         self.fleet = kernel.Fleet(
             vehicle=self.description, hover_action=self.hover_action, sensing=self.sensing, target=self.target,
             state=self.state, motor=self.rotor_speeds, line=self.line, command=self.command, steps=self.steps,
-            bias=self.bias, keys=self.keys, drift=self.drift, last=self._last_action)
+            bias=self.bias, keys=self.keys, drift=self.drift, derived=self._derived, last=self._last_action)
+        kernel.derive(self.fleet, np.arange(n), self.dt, self.substeps)
         """The kernel's view of the arrays above (the same arrays, updated in place)."""
         winds = self.wind if self._frame_winds is None else self._frame_winds  # (N, 3), or (F, N, 3) periods
         self._io = kernel.StepIO(
@@ -261,6 +263,7 @@ class HoverSimulator:
             u = np.array([rng.random(len(self.randomize.ranges)) for rng in rngs]).reshape(len(index), -1)
             self.description[index] = self.randomize.draw(self._base_description[index], u, self._floating_limit[index])
             self._pack(index)
+            kernel.derive(self.fleet, index, self.dt, self.substeps)
         for sensed in np.flatnonzero(self.sensing[index]):
             i, rng = int(index[sensed]), rngs[int(sensed)]
             self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)

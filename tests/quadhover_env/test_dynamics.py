@@ -26,6 +26,7 @@ def integrate(state, omega, wind, prm, dt, substeps):
         vehicle=np.repeat(np.atleast_2d(prm), n, axis=0), hover_action=np.zeros(n), sensing=np.zeros(n, bool),
         target=np.zeros((n, 3)), state=state, motor=omega.copy(), line=np.zeros((n, 1, 4)), command=omega,
         steps=np.zeros(n, np.int64), bias=np.zeros((n, 12)), keys=np.zeros(n, np.uint64), drift=np.zeros((n, 12)),
+        derived=np.zeros((n, int(kernel.D.END))),
         last=np.zeros((n, 4)))
     return kernel.integrate(fleet, wind, dt, substeps)
 

@@ -28,7 +28,8 @@ def fly(vehicle: Vehicle, state, motor, command, wind=(0.0, 0.0, 0.0), dt=0.01, 
         vehicle=vehicle.as_array()[None], hover_action=np.zeros(1), sensing=np.zeros(1, bool), target=np.zeros((1, 3)),
         state=x, motor=np.array(motor, dtype=np.float64)[None].copy(), line=np.zeros((1, 1, 4)),
         command=np.array(command, dtype=np.float64)[None].copy(), steps=np.zeros(1, np.int64),
-        bias=np.zeros((1, 12)), keys=np.zeros(1, np.uint64), drift=np.zeros((1, 12)), last=np.zeros((1, 4)))
+        bias=np.zeros((1, 12)), keys=np.zeros(1, np.uint64), drift=np.zeros((1, 12)),
+        derived=np.zeros((1, int(kernel.D.END))), last=np.zeros((1, 4)))
     kernel.integrate(fleet, np.array([wind], dtype=np.float64), dt, substeps)
     return fleet.state[0], fleet.motor[0]
 
