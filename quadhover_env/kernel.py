@@ -74,8 +74,8 @@ from .spaces import O
 from .state import S
 from .vehicle import P
 
-__all__ = ["PARALLEL_MIN_ENVS", "D", "Fleet", "StepIO", "derive", "end_code", "integrate", "observe", "observe_measured",
-           "parallel_chunks", "step"]
+__all__ = ["PARALLEL_MIN_ENVS", "D", "Fleet", "StepIO", "derive", "end_code", "integrate", "observe",
+           "observe_measured", "parallel_chunks", "step"]
 
 
 class Fleet(NamedTuple):
