@@ -310,3 +310,19 @@ def test_every_effect_on_vector_copies_equal_single_envs_and_repeat(vehicle):
     for k in range(steps):
         obs, *_ = again.step(actions(rng))
         np.testing.assert_array_equal(obs, trace[k])
+
+
+def test_the_realistic_presets_wind_moment_is_the_flapping_tilt_of_the_thrust_at_the_hub_once():
+    """The double count fixed: in a headwind U at hover the pitching moment is that of the thrust tilted by
+    a1s = 2.723e-3 rad per m/s, acting at the 7 mm hub: T a1s U h (8.1e-4 N.m per m/s), no second flapping term."""
+    v = VEHICLES["realistic"]
+    p, a = v.params, v.aero
+    w, u = p.hover_omega, 1.0
+    moment = rotor_aero_wrench(0, 0, 0, u, 0, 0, 0, 0, 0, 0, 0, 0, w, w, w, w, p.d, a.hub_height, a.k_d, a.k_z,
+                               a.k_flap)[4]
+    assert a.k_flap == 0.0
+    assert moment == pytest.approx(p.weight * 2.723e-3 * u * 0.007, rel=1e-12)
+    assert moment == pytest.approx(8.115e-4, rel=1e-3)
+    # the linear horizontal drag at hover is the paper's 1 N/(m/s): drag_xy + the rotors' share
+    assert p.drag_xy + 4 * w * a.k_d == pytest.approx(1.0, rel=1e-12)
+    assert v.thrust_to_weight == pytest.approx(2.0)
