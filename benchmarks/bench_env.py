@@ -2,12 +2,15 @@
 
     python benchmarks/bench_env.py            # single env vs CartPole-v1, vector env at N = 1 .. 4096
     python benchmarks/bench_env.py --numpy    # also the pure-numpy RK4 step (why the kernel is compiled)
-    python benchmarks/bench_env.py --vehicles # N = 4096: ideal vs realistic vehicles, against the v1 and v0 kernels
+    python benchmarks/bench_env.py --vehicles # N = 4096: realistic vs ideal vehicles; ideal vs the v1 and v0 kernels
+    python benchmarks/bench_env.py --realism  # only the first table of --vehicles
 
-``--vehicles`` times, at N = 4096 on gust and turbulence, the vector env with the ideal vehicle, the
-``realistic`` one and ``realistic`` + domain randomisation (every realism stage on), on numba's
-threads (the default at this N) and serial (``num_threads=1``), at frame skip 1 and (turbulence) 2,
-each against the same env stepped by ``benchmarks/reference_kernel_v1.py`` (the kernel of commit
+``--vehicles`` times first, at N = 4096 in turbulence, the vector env with the ``realistic`` vehicle
+(with and without domain randomisation) and the ``crazyflie`` against the ideal vehicle in the same
+run, windows interleaved, serial (``num_threads=1``) and on numba's threads, at frame skip 1 and 2
+(the cost of realism as a ratio). Then, at N = 4096 on gust and turbulence, the ideal vehicle, on
+numba's threads (the default at this N) and serial, at frame skip 1 and (turbulence) 2, each
+against the same env stepped by ``benchmarks/reference_kernel_v1.py`` (the kernel of commit
 9ab6976, positional arrays), windows alternating in the same process after a check that both fly
 the same numbers bit for bit (``--single``: the same A/B for the single env, us per step); then
 the serial simulator step against
@@ -178,17 +181,60 @@ def ab_rates(num_envs, seconds, scenario, repeats=5, **env_kwargs):
 AB_CONFIGS = (
     ("ideal", dict()),
     ("ideal, serial (num_threads=1)", dict(num_threads=1)),
-    ("realistic", dict(vehicle="realistic")),
-    ("realistic + randomize realistic", dict(vehicle="realistic", randomize="realistic")),
-    ("realistic + randomize realistic, serial", dict(vehicle="realistic", randomize="realistic", num_threads=1)),
 )
 AB_FRAME_SKIP_2 = (
     ("ideal, frame_skip 2", dict(frame_skip=2)),
     ("ideal, frame_skip 2, serial", dict(frame_skip=2, num_threads=1)),
-    ("realistic + randomize realistic, frame_skip 2", dict(vehicle="realistic", randomize="realistic", frame_skip=2)),
-    ("realistic + randomize realistic, frame_skip 2, serial",
-     dict(vehicle="realistic", randomize="realistic", frame_skip=2, num_threads=1)),
 )
+VEHICLE_CONFIGS = (
+    ("ideal", dict()),
+    ("realistic", dict(vehicle="realistic")),
+    ("realistic + randomize realistic", dict(vehicle="realistic", randomize="realistic")),
+    ("realistic + randomize wide", dict(vehicle="realistic", randomize="wide")),
+    ("crazyflie", dict(vehicle="crazyflie")),
+)
+"""The realism rows: each against the ideal vehicle in the same run, windows interleaved (the v1 kernel
+has none of the effects the realistic and crazyflie vehicles now fly, so it cannot be their reference)."""
+
+
+def interleaved_rates(num_envs, seconds, scenario, configs, repeats=8):
+    """Env-steps/s of each env of ``configs`` ((label, kwargs), ...), each the best of ``repeats`` windows
+    of ``seconds / (len(configs) repeats)``, the windows of the configurations alternating."""
+    envs = [_vector_env(num_envs, scenario, **kw) for _, kw in configs]
+    action = np.empty((num_envs, 4), dtype=np.float32)
+    for env in envs:  # compile / warm up
+        for _ in range(5):
+            np.copyto(action, env.unwrapped.sim.hover_action[:, None])
+            env.step(action)
+    best = [0.0] * len(envs)
+    for _ in range(repeats):
+        for k, env in enumerate(envs):
+            sim = env.unwrapped.sim
+            n, start = 0, time.perf_counter()
+            while time.perf_counter() - start < seconds / (len(envs) * repeats):
+                for _ in range(10):
+                    np.copyto(action, sim.hover_action[:, None])
+                    env.step(action)
+                n += 10 * num_envs
+            best[k] = max(best[k], n / (time.perf_counter() - start))
+    return best
+
+
+def realism_table(seconds: float, rounds: int = 1) -> None:
+    """The cost of realism: N = 4096, turbulence, every vehicle against the ideal one in the same run."""
+    n = 4096
+    print(f"| N = {n}, turbulence | threads | frame skip | env-steps/s | vs ideal (same run, interleaved) |")
+    print("|---|---|---:|---:|---:|")
+    for threads, kw_threads in (("serial", dict(num_threads=1)), ("numba's", dict())):
+        for skip in (1, 2):
+            configs = [(label, {**kw, **kw_threads, "frame_skip": skip}) for label, kw in VEHICLE_CONFIGS]
+            rates = [0.0] * len(configs)
+            for _ in range(rounds):
+                rates = [max(a, b) for a, b in zip(rates, interleaved_rates(n, seconds * len(configs), "turbulence",
+                                                                             configs))]
+            for (label, _), rate in zip(configs, rates):
+                print(f"| {label} | {threads} | {skip} | {rate:,.0f} | **{rate / rates[0]:.2f}** |")
+    print()
 
 
 def single_env_table(windows: int = 10, steps: int = 2000) -> None:
@@ -200,8 +246,7 @@ def single_env_table(windows: int = 10, steps: int = 2000) -> None:
     print("|---|---:|---:|---:|")
     for label, kw in (("turbulence (frame_skip 2, the default)", dict(scenario="turbulence")),
                       ("turbulence, frame_skip 1", dict(scenario="turbulence", frame_skip=1)),
-                      ("gust, realistic + randomize realistic", dict(scenario="gust", vehicle="realistic",
-                                                                      randomize="realistic"))):
+                      ):
         envs = [gym.make("QuadHover-v0", **kw) for _ in range(2)]
         reference_kernel_v1.V1Stepper(envs[0].unwrapped.sim).install()
         for env in envs:
@@ -256,10 +301,15 @@ def main() -> None:
     parser.add_argument("--vehicles", action="store_true", help="only the ideal-vs-realistic and v1 / v0-kernel tables")
     parser.add_argument("--rounds", type=int, default=1, help="--vehicles: passes over the table (best of all kept)")
     parser.add_argument("--single", action="store_true", help="only the single-env table of --vehicles (v1 vs today)")
+    parser.add_argument("--realism", action="store_true", help="only the realism table of --vehicles (vs ideal)")
     args = parser.parse_args()
     if args.vehicles:
+        realism_table(args.seconds, args.rounds)
         vehicles_table(args.seconds, args.rounds)
         single_env_table()
+        return
+    if args.realism:
+        realism_table(args.seconds, args.rounds)
         return
     if args.single:
         single_env_table()

@@ -184,3 +184,27 @@ def test_all_scenarios_step_in_one_kernel_call(monkeypatch):
         adapter.step(np.full((10, 4), HOVER, dtype=np.float32))
     assert calls == [10] * 3
     assert [s.name for s in adapter.get_attr("scenario")] == adapter.scenario_names
+
+
+def test_info_state_is_the_noise_free_observation_in_the_sb3_adapter():
+    """An asymmetric critic reads info["state"]: the true state in the observation's layout, here as in the envs."""
+    import dataclasses
+
+    from quadhover_env import VEHICLES, SensorNoise
+
+    noisy = QuadHoverSB3VecEnv("gust", n_envs=3, vehicle="realistic")
+    clean = QuadHoverSB3VecEnv("gust", n_envs=3, vehicle=dataclasses.replace(VEHICLES["realistic"], sensor=SensorNoise()))
+    for venv in (noisy, clean):
+        venv.seed(4)
+    obs_n, obs_c = noisy.reset(), clean.reset()
+    assert not np.array_equal(obs_n, obs_c)
+    for i in range(3):
+        np.testing.assert_array_equal(noisy.reset_infos[i]["state"], obs_c[i])
+    action = np.full((3, 4), VEHICLES["realistic"].params.hover_omega / VEHICLES["realistic"].params.max_omega * 2 - 1,
+                     dtype=np.float32)
+    for _ in range(30):
+        obs_n, _, _, infos_n = noisy.step(action)
+        obs_c, _, _, infos_c = clean.step(action)
+        for i in range(3):
+            np.testing.assert_array_equal(infos_n[i]["state"], obs_c[i])
+            np.testing.assert_array_equal(infos_c[i]["state"], obs_c[i])
