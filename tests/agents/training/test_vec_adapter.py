@@ -193,7 +193,8 @@ def test_info_state_is_the_noise_free_observation_in_the_sb3_adapter():
     from quadhover_env import VEHICLES, SensorNoise
 
     noisy = QuadHoverSB3VecEnv("gust", n_envs=3, vehicle="realistic")
-    clean = QuadHoverSB3VecEnv("gust", n_envs=3, vehicle=dataclasses.replace(VEHICLES["realistic"], sensor=SensorNoise()))
+    quiet = dataclasses.replace(VEHICLES["realistic"], sensor=SensorNoise())
+    clean = QuadHoverSB3VecEnv("gust", n_envs=3, vehicle=quiet)
     for venv in (noisy, clean):
         venv.seed(4)
     obs_n, obs_c = noisy.reset(), clean.reset()
