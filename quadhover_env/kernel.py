@@ -8,18 +8,24 @@ for each of N vehicles in one call, the stages of each control period of a step 
 1. command: action -> rotor-speed command (clipped to the motor range), into the vehicle's delay
    line; the command of ``delay_steps`` steps ago comes out;
 2. integrate: ``substeps`` RK4 sub-steps with the wind held over the period; the rotor speeds follow
-   the command through the exact solution of the first-order motor lag (evaluated at each RK4
-   stage time), and the rotor drag / flapping wrench is re-evaluated at each stage; ground contact
-   after each sub-step;
+   the command through the first-order motor lag (spin-up and spin-down constants), each RK4 stage
+   seeing the exact mean speed and squared speed over its share of the sub-step
+   (:mod:`quadhover_env.motor`); a vehicle with any effect beyond the paper's model (``x`` layout,
+   ground effect, translational lift, rotor drag / flapping, frame drag, trim) takes the full
+   derivative (:func:`_derivative_full`), re-evaluated at each stage, the paper's vehicle its own
+   (:func:`_derivative`); ground contact after each sub-step;
 3. observe, reward (from the true observation) and end code;
-4. sensor: bias + counter-based Gaussian noise on the observation the policy sees;
+4. sensor: bias + counter-based Gaussian noise on the observation the policy sees, white or
+   first-order Gauss-Markov per observation group;
 5. non-finite: a vehicle whose state is no longer finite (parameters that overflow, say) ends its
    episode ("non_finite"): its observation's NaN entries read 0 (every entry stays inside the
    observation space) and its reward is 0. Its state is left as it is, for inspection.
 
 Data: :class:`Fleet` holds the arrays of N vehicles (row i is vehicle i): each vehicle's numbers as
 its description row (:meth:`~quadhover_env.vehicle.Vehicle.describe`, read at the columns
-:class:`~quadhover_env.vehicle.P`), its state, motor speeds, delay line and sensor state.
+:class:`~quadhover_env.vehicle.P`), the constants derived from it once per episode (:func:`derive`,
+columns :class:`D`: the motor lag's coefficients, the Gauss-Markov factors), its state, motor speeds,
+delay line and sensor state.
 :class:`StepIO` holds what a step reads besides the action (wind, reward weights, time step) and
 what it writes (observation, reward, end code). Both are named tuples, built and read by field
 name, so no call can pass one array in another's place; the loop over vehicles takes its arrays out
