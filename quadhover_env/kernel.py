@@ -81,7 +81,7 @@ from .state import S
 from .vehicle import P
 
 __all__ = ["PARALLEL_MIN_ENVS", "D", "Fleet", "StepIO", "derive", "end_code", "integrate", "observe",
-           "observe_measured", "parallel_chunks", "step"]
+           "observe_measured", "paper_only", "parallel_chunks", "step"]
 
 
 class Fleet(NamedTuple):
@@ -170,6 +170,7 @@ class _Work(NamedTuple):
 # without numba's Python and C entry wrappers (a third of a small function's compile); the entry points
 # below keep theirs.
 _jit = numba.njit(cache=True, error_model="numpy", forceinline=True, **NO_WRAPPERS)
+_jit_called = numba.njit(cache=True, error_model="numpy", **NO_WRAPPERS)
 _compiled = numba.njit(cache=True, error_model="numpy")
 _compiled_parallel = numba.njit(cache=True, error_model="numpy", parallel=True)
 _rotor_wrench = _jit(dynamics.rotor_wrench)
@@ -264,7 +265,7 @@ def _derivative(x, wrench, wind, row, out):
         out[j] = d[j]
 
 
-@_jit
+@_jit_called
 def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
     """The 12 state derivatives of a vehicle with the effects ``effects`` = (ground effect, translational
     lift, rotor drag / flapping, frame drag, trim) switched on or off, at the (mean) squared rotor speeds
@@ -324,10 +325,13 @@ def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
 
 
 @_jit
-def _slope(x, squares, speeds, wind, row, arms, effects, full, out):
-    """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds)."""
-    if full:
-        _derivative_full(x, squares, speeds, wind, row, arms, effects, out)
+def _slope(x, squares, speeds, wind, row, geometry, out):
+    """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds).
+
+    ``geometry`` None (a fleet of paper vehicles: numba compiles this function without the full model)
+    or (rotor arms, effects, full) (full: the vehicle uses the full model)."""
+    if geometry is not None and geometry[2]:
+        _derivative_full(x, squares, speeds, wind, row, geometry[0], geometry[1], out)
     else:
         s1, s2, s3, s4 = squares
         _derivative(x, _rotor_wrench_squares(s1, s2, s3, s4, row[P.b], row[P.d], row[P.k]), wind, row, out)
@@ -340,10 +344,10 @@ def _lagged(m, c, up, down):
 
 
 @_jit
-def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, substeps, work):
+def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work):
     """``substeps`` RK4 sub-steps of one vehicle (state ``x``) from the rotor speeds ``motor`` under the
-    rotor-speed ``command``, both 4-tuples; ``lag``: None-like (False, ...) or the motor lag's
-    coefficients for spinning up and down (:func:`~quadhover_env.motor.lag_coefficients`).
+    rotor-speed ``command``, both 4-tuples; ``lag``: (lagging, the motor lag's coefficients for spinning
+    up and down (:func:`~quadhover_env.motor.lag_coefficients`)); ``geometry``: see :func:`_slope`.
 
     Each RK4 stage sees the rotors' exact mean speed and squared speed over its share of the
     sub-step (:mod:`quadhover_env.motor`); an instant motor is at its command. Everything per
@@ -367,16 +371,16 @@ def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, subs
             n1, o1, n2, o2, n3, o3, m4 = _lagged(m4, c4, up, down)
             w0, wm, wf = (a1, d1, g1, n1), (a2, d2, g2, n2), (a3, d3, g3, n3)
             s0, sm, sf = (b1, e1, j1, o1), (b2, e2, j2, o2), (b3, e3, j3, o3)
-        _slope(x, s0, w0, wind, row, arms, effects, full, k1)
+        _slope(x, s0, w0, wind, row, geometry, k1)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k1[j]
-        _slope(tmp, sm, wm, wind, row, arms, effects, full, k2)
+        _slope(tmp, sm, wm, wind, row, geometry, k2)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k2[j]
-        _slope(tmp, sm, wm, wind, row, arms, effects, full, k3)
+        _slope(tmp, sm, wm, wind, row, geometry, k3)
         for j in range(12):
             tmp[j] = x[j] + h * k3[j]
-        _slope(tmp, sf, wf, wind, row, arms, effects, full, k4)
+        _slope(tmp, sf, wf, wind, row, geometry, k4)
         for j in range(12):
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -397,14 +401,27 @@ def _coefficients(c, first):
 
 
 @_jit
-def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps, work):
+def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps, work, model):
     """Vehicle i over one control period under ``wind`` (N, 3) (its rotor speeds ``motor[i]`` updated);
-    returns its impact speed. The stages its description switches off are skipped."""
+    returns its impact speed. The stages its description switches off are skipped; ``model`` None: a
+    fleet of paper vehicles (the full model is not compiled in)."""
     row = vehicle[i]
     lag = (row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0,
            _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
     m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
+    w = (wind[i, 0], wind[i, 1], wind[i, 2])
+    if model is None:
+        impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, None, w, h, substeps, work)
+    else:
+        impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, _geometry(row), w, h, substeps, work)
+    motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
+    return impact
+
+
+@_jit
+def _geometry(row):
+    """(rotor arms, effects, full) of a description row: see :func:`_slope`."""
     layout_x = row[P.layout] != 0.0
     effects = (
         row[P.ground_effect] != 0.0,
@@ -415,11 +432,7 @@ def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps
          or row[P.trim_torque_x] != 0.0 or row[P.trim_torque_y] != 0.0 or row[P.trim_torque_z] != 0.0),
     )
     full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4]
-    arms = _rotor_arms(row[P.d], layout_x)
-    impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, arms, effects, full,
-                                          (wind[i, 0], wind[i, 1], wind[i, 2]), h, substeps, work)
-    motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
-    return impact
+    return _rotor_arms(row[P.d], layout_x), effects, full
 
 
 @_jit
@@ -536,7 +549,7 @@ def _finite_row(i, obs):
 # its writes through the arrays of a named tuple were dropped by numba's parfor pass (numba 0.68;
 # tests/test_vehicle.py compares threaded and serial batches).
 @_compiled
-def _vehicles(lo, hi, fleet, io, action):
+def _vehicles(lo, hi, fleet, io, action, model):
     """Vehicles lo..hi-1, one after the other (its data stays in L1, where a pass per stage over every
     vehicle would re-read all of them each time), each through the control periods of the step in
     turn until its episode ends; each period runs the stages of the module docstring, in order. The
@@ -561,11 +574,11 @@ def _vehicles(lo, hi, fleet, io, action):
         for f in range(periods):
             effort, change = _command_row(i, action, vehicle, hover_action, steps, line, command, last, track)
             impact = _integrate_row(i, state, command, motor, _period_wind(wind, f), vehicle, derived, h, substeps,
-                                    work)
+                                    work, model)
             _observe_row(i, state, target, obs)
             r = _reward_row(obs[i], effort, change, weights)
             code[i] = end_code(state[i], target[i], impact)
-            if sensing[i]:
+            if model is not None and sensing[i]:
                 _measure_row(i, obs, vehicle, derived, bias, drift, keys[i], np.uint64(steps[i] + 1), noise)
             if code[i] == _NON_FINITE:
                 _finite_row(i, obs)
@@ -580,30 +593,42 @@ def _vehicles(lo, hi, fleet, io, action):
 
 
 @_compiled
-def _run(fleet, io, action):
+def _run(fleet, io, action, model):
     named, out = Fleet(*fleet), StepIO(*io)
-    _vehicles(0, named.state.shape[0], named, out, action)
+    _vehicles(0, named.state.shape[0], named, out, action, model)
 
 
 @_compiled_parallel
-def _run_threads(chunks, fleet, io, action):
+def _run_threads(chunks, fleet, io, action, model):
     named, out = Fleet(*fleet), StepIO(*io)
     n = named.state.shape[0]
     for c in numba.prange(chunks):
-        _vehicles(c * n // chunks, (c + 1) * n // chunks, named, out, action)
+        _vehicles(c * n // chunks, (c + 1) * n // chunks, named, out, action, model)
 
 
-def step(fleet: Fleet, io: StepIO, action: np.ndarray, chunks: int = 1) -> None:
+def step(fleet: Fleet, io: StepIO, action: np.ndarray, chunks: int = 1, paper_only: bool = False) -> None:
     """One env step of N vehicles under ``action`` (N, 4) float64, finite (checked by the caller), in place.
 
     ``io.wind`` (N, 3): one control period (``frame_skip`` 1). ``io.wind`` (F, N, 3): F periods under
     the held action, each vehicle until its episode ends. ``fleet.steps`` advances by the periods
     flown. ``chunks`` > 1: the vehicles in that many blocks on numba's threads (the same results).
+    ``paper_only``: every vehicle is the paper's model (:func:`paper_only`): numba compiles a kernel
+    without the full model and the sensor stage, a third of the whole to compile on a cold cache.
     """
+    model = None if paper_only else 0
     if chunks > 1:
-        _run_threads(chunks, tuple(fleet), tuple(io), action)
+        _run_threads(chunks, tuple(fleet), tuple(io), action, model)
     else:
-        _run(tuple(fleet), tuple(io), action)
+        _run(tuple(fleet), tuple(io), action, model)
+
+
+def paper_only(descriptions: np.ndarray) -> bool:
+    """Whether every description row (N, F) is the paper's model: ``+`` layout, no ground effect, rotor or
+    frame aerodynamics, trim or sensor model (motor lag and delay are in the paper kernel too)."""
+    d = np.asarray(descriptions)
+    off = [P.layout, P.ground_effect, P.k_h, P.k_d, P.k_z, P.k_flap, P.frame_drag_xy, P.frame_drag_z,
+           *range(P.trim_force_x, P.trim_torque_z + 1), *range(P.noise_position, P.noise_bias_rate + 1)]
+    return bool(np.all(d[:, off] == 0.0))
 
 
 PARALLEL_MIN_ENVS = 1024
@@ -638,19 +663,20 @@ def observe(fleet: Fleet, obs: np.ndarray) -> None:
 
 
 @_compiled
-def _observe_measured(index, fleet, obs):
+def _observe_measured(index, fleet, obs, model):
     named = Fleet(*fleet)
     noise = np.empty(12)
     for i in index:
         _observe_row(i, named.state, named.target, obs)
-        if named.sensing[i]:
+        if model is not None and named.sensing[i]:
             _measure_row(i, obs, named.vehicle, named.derived, named.bias, named.drift, named.keys[i], np.uint64(0),
                          noise)
 
 
-def observe_measured(index: np.ndarray, fleet: Fleet, obs: np.ndarray) -> None:
-    """Rows ``index`` of ``obs``: the observation at an episode start (noise counter 0), as measured."""
-    _observe_measured(index, tuple(fleet), obs)
+def observe_measured(index: np.ndarray, fleet: Fleet, obs: np.ndarray, paper_only: bool = False) -> None:
+    """Rows ``index`` of ``obs``: the observation at an episode start (noise counter 0), as measured
+    (``paper_only``: no vehicle has a sensor model, see :func:`step`)."""
+    _observe_measured(index, tuple(fleet), obs, None if paper_only else 0)
 
 
 @_compiled
@@ -661,7 +687,7 @@ def _integrate(fleet, wind, dt, substeps):
     work = _work()
     for i in range(named.state.shape[0]):
         impact[i] = _integrate_row(i, named.state, named.command, named.motor, wind, named.vehicle, named.derived, h,
-                                   substeps, work)
+                                   substeps, work, 0)
     return impact
 
 

@@ -178,6 +178,8 @@ class HoverSimulator:
             state=self.state, motor=self.rotor_speeds, line=self.line, command=self.command, steps=self.steps,
             bias=self.bias, keys=self.keys, drift=self.drift, derived=self._derived, last=self._last_action)
         kernel.derive(self.fleet, np.arange(n), self.dt, self.substeps)
+        self.paper_only = self.randomize is None and kernel.paper_only(self._base_description)
+        """Whether every copy flies the paper's model (the kernel is then compiled without the others)."""
         """The kernel's view of the arrays above (the same arrays, updated in place)."""
         winds = self.wind if self._frame_winds is None else self._frame_winds  # (N, 3), or (F, N, 3) periods
         self._io = kernel.StepIO(
@@ -278,7 +280,7 @@ class HoverSimulator:
         self._last_action[index] = initial[:, None]
         self.steps[index] = 0
         self.wind[index] = 0.0
-        kernel.observe_measured(index, self.fleet, self.obs)
+        kernel.observe_measured(index, self.fleet, self.obs, self.paper_only)
 
     def step(self, action: np.ndarray) -> None:
         """Advance every vehicle by ``frame_skip`` control periods under ``action`` (held), or until its
@@ -290,7 +292,7 @@ class HoverSimulator:
             else:
                 for rows, process in self._blowing:
                     self.wind[rows] = process.velocity(self.steps[rows] * self.dt)
-            kernel.step(self.fleet, self._io, action, self.chunks)  # advances steps
+            kernel.step(self.fleet, self._io, action, self.chunks, self.paper_only)  # advances steps
         else:
             self._step_frames(action)
         if self.action_history:
@@ -309,7 +311,7 @@ class HoverSimulator:
             else:
                 for rows, process in self._blowing:
                     winds[j, rows] = process.velocity(t[rows])
-        kernel.step(self.fleet, self._io, action, self.chunks)
+        kernel.step(self.fleet, self._io, action, self.chunks, self.paper_only)
 
 
 def thrust_to_weight(description: np.ndarray) -> np.ndarray:
