@@ -65,9 +65,43 @@ def test_motor_lag_gives_the_exact_thrust_impulse_of_the_first_step_for_every_ta
     w0, c, h = p.hover_omega, 1.3 * p.hover_omega, 0.01
     new, motor = fly(Vehicle(params=p), in_air(), [w0] * 4, [c] * 4, dt=h)
     expected = h * (G - 4 * p.b * exact_mean_square(w0, c, tau, h) / p.m)
-    assert abs(new[S.VZ] - expected) <= 1e-3 * abs(expected)  # the issue's bound; in fact round-off:
-    assert new[S.VZ] == pytest.approx(expected, rel=1e-9)
+    assert abs(new[S.VZ] - expected) <= 1e-3 * abs(expected)
+    # the thrust impulse's error is below 1.5e-4 of the step in squared speed (quadhover_env.motor)
+    assert abs(new[S.VZ] - expected) <= 1.5e-4 * h * 4 * p.b * (c * c - w0 * w0) / p.m + 1e-15
     np.testing.assert_allclose(motor, c + (w0 - c) * (math.exp(-h / tau) if tau else 0.0), rtol=1e-12)
+
+
+def test_the_stage_values_integrate_the_lagged_thrust_within_its_bound_for_every_tau():
+    from quadhover_env.motor import interval_means, lag_coefficients
+
+    h, worst = 0.01, 0.0
+    for x in np.logspace(-3, 4, 2000):
+        tau = h / x
+        for w0, c in ((1.0, 0.0), (0.0, 1.0), (1.3, 1.0), (0.7, 1.0)):
+            v = interval_means(w0, c, lag_coefficients(tau, h))
+            simpson = (v[1] + 4 * v[3] + v[5]) / 6
+            worst = max(worst, abs(simpson - exact_mean_square(w0, c, tau, h)) / abs(w0 * w0 - c * c))
+            assert v[6] == pytest.approx(c + (w0 - c) * math.exp(-x), rel=1e-12, abs=1e-15)
+    assert worst < 1.5e-4
+
+
+def test_a_slow_motor_lag_keeps_rk4s_fourth_order():
+    """tau = 50 ms >> h: a roll doublet's attitude error against 64 sub-steps falls ~16x per halving of h."""
+    p = dataclasses.replace(BARE, motor_tau=0.05, motor_tau_down=0.08)
+    v = Vehicle(params=p)
+    w = p.hover_omega
+    doublet = [[w * 1.1, w, w * 0.9, w]] * 10 + [[w * 0.9, w, w * 1.1, w]] * 10
+
+    def roll(substeps):
+        x, m = in_air(), np.full(4, w)
+        for command in doublet:
+            x, m = fly(v, x, m, command, substeps=substeps)
+        return x
+
+    ref = roll(64)
+    errors = [np.max(np.abs(roll(k) - ref)[[S.PHI, S.P]]) for k in (1, 2, 4)]
+    assert errors[0] < 5e-7
+    assert errors[0] / errors[1] > 10 and errors[1] / errors[2] > 10
 
 
 def test_motor_lag_is_continuous_as_tau_goes_to_zero():
