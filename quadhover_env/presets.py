@@ -92,7 +92,7 @@ _CF_L = 0.03253  # m, each rotor's offset along body x and along body y (its mix
 _CF_J = (16.8e-6, 16.8e-6, 29.8e-6)  # kg.m^2, diagonal inertia (marked TODO there)
 _CF_RPM2THRUST = (0.0, -5.382196214637237e-7, 2.4582929831265485e-10)  # N, N/RPM, N/RPM^2: f = a0 + a1 n + a2 n^2
 _CF_RPM2TORQUE = (0.0, 1.410454111996297e-9, 1.4592584373980652e-12)  # N.m, ...: reaction torque of one rotor
-_CF_ROTOR_DYN = (7.355623702172756, 0.0, 0.0, 0.00024443862952110715)  # n' = c0 (u - n) + c1 (u^2 - n^2) up, c2, c3 down
+_CF_ROTOR_DYN = (7.355623702172756, 0.0, 0.0, 0.00024443862952110715)  # n' = c0 (u-n) + c1 (u^2-n^2) up; c2, c3 down
 _CF_DRAG = (0.01471782, 0.01277641)  # N per m/s, body x/y and body z (fitted there for its so_rpy_rotor_drag model)
 _CF_THRUST_MAX = 0.12  # N per rotor
 _CF_PROP_RADIUS = 23.55e-3  # m (marked "TODO check" there)
@@ -134,13 +134,13 @@ docs/physics.md, "Agreement with drone-models (the Crazyflie)", has the remainin
 * ``k`` 1.36459e-10 N.m/(rad/s)^2: drone-models' reaction torque t1 n + t2 n^2 (t1 = 1.4105e-9 N.m/RPM,
   t2 = 1.4593e-12 N.m/RPM^2) has its yaw torque cancel at hover, so only its slope there matters: 2 k w_h =
   dt/dw at hover, which makes a yaw step of +-dw on the two rotor pairs exact for any dw (k / b = 0.00688 m;
-  Foerster's torque-to-thrust ratio 0.005964552 m, the firmware's ``THRUST2TORQUE``, is for the same legacy
-  propellers measured on a test stand).
+  Foerster's torque-to-thrust ratio 0.005964552 m, Bitcraze's firmware's ``THRUST2TORQUE``, is for the same
+  stock propellers).
 * ``drag_xy`` 0.01471782, ``drag_z`` 0.01277641 N per m/s (``drag_matrix``): drone-models applies them in
   body axes, QuadHover in world axes (the same when level; docs/physics.md has the difference).
 * ``omega_max`` 2460.0 rad/s: the speed at which b w^2 reaches drone-models' ``thrust_max`` 0.12 N per rotor
-  (thrust-to-weight 1.53); drone-models' own curve reaches 0.12 N at 2431 rad/s. The firmware caps a rotor
-  at ``THRUST_MAX`` 0.1125 N.
+  (thrust-to-weight 1.53); drone-models' own curve reaches 0.12 N at 2431 rad/s (at 2431 rad/s b w^2 would
+  give thrust-to-weight 1.50). The firmware's full-throttle thrust ``THRUST_MAX`` is 0.1125 N.
 * ``motor_tau`` 0.13595 s (spin-up): drone-models' rotor model n' = c0 (u - n) + c1 (u^2 - n^2) while
   spinning up has c0 = 7.3556 1/s, c1 = 0: a first-order lag, tau = 1 / c0, exactly QuadHover's.
 * ``motor_tau_down`` 0.10784 s (spin-down): there n' = c3 (u^2 - n^2) = c3 (u + n) (u - n), c3 =

@@ -29,20 +29,21 @@ scalar-first form to its scalar-last quaternion, and its docstring warns against
    lever arm, mixing matrix) with QuadHover's thrust, torque, lag and isotropic drag, against
    ``VEHICLES["crazyflie"]`` with drag_z = drag_xy and no ground effect. It checks the x layout, the motor map
    M1..M4 -> rotors 3, 2, 1, 4, and the spin directions (the yaw step turns the nose right in drone-models and
-   in QuadHover by the same angle). Measured 4e-9 lag off, 1e-5 lag on; tolerances as in 1.
+   in QuadHover by the same angle). Measured 8e-9 lag off, 1e-5 lag on; tolerances as in 1.
 3. The Crazyflie as drone-models has it (``cf2x_L250``, propeller inertia 0: QuadHover has no rotor inertia)
    against ``VEHICLES["crazyflie"]`` (ground effect on). Each error is at most 7 % of the motion it measures
-   (:data:`RELATIVE`, the largest departure of drone-models' flight from the start) plus a floor
-   (:data:`FLOOR`). Why 7 %: QuadHover's thrust b w^2 is the quadratic through drone-models' a1 n + a2 n^2 at
-   hover, so it hovers at the same speed, but its slope there is 6.1 % lower (a1 < 0): every step of rotor
-   speed about hover moves QuadHover's thrust and roll and pitch torque 6.1 % less, and the collective, roll and
-   pitch responses are 6.0-6.3 % smaller (measured). The yaw step is exact lag off (k matches the torque
-   curve's slope at hover, and the torque at hover cancels); lag on, drone-models' spin-down lag
-   (1 / (c3 (u + n)), QuadHover's at hover) leaves 0.3 % of its yaw rate. Body- against world-axes drag: at
-   most 4e-3 m/s (lag off). The floor is the ground effect (QuadHover's only, 9e-6 of the thrust at 2 m: 2.5e-5
-   m and 6e-5 m/s over the hover flight) and the yaw step's second-order thrust change (1.2e-4 m, 2.6e-4 m/s);
-   x2. The table of every difference's size is in docs/physics.md ("Agreement with drone-models (the
-   Crazyflie)"); ``python tests/quadhover_env/test_agreement_drone_models.py`` prints it.
+   (:data:`RELATIVE`; the motion: the largest departure of drone-models' flight from its start) plus a floor
+   (:data:`FLOOR`). The 7 %: QuadHover's thrust b w^2 is the quadratic through drone-models' a1 n + a2 n^2 at
+   hover, so both hover at the same speed, but its slope there is 6.1 % lower (a1 < 0): a step of rotor speed
+   about hover moves QuadHover's thrust and roll and pitch torque 6.1 % less, and its collective, roll and pitch
+   responses are 6.0-6.3 % smaller (measured). The rest is smaller: body- against world-axes drag 0.34 % of the
+   velocity (roll, pitch); drone-models' spin-down lag 1 / (c3 (u + n)), QuadHover's at hover, 0.3 % of the yaw
+   step (lag on; the yaw step is exact lag off: k matches the torque curve's slope at hover, where the torques
+   cancel). The floor, about twice what it covers: the ground effect (QuadHover's only; 9e-6 of the thrust at
+   2 m: 2.5e-5 m and 6e-5 m/s over the hover flight) and the yaw step's second-order thrust (a2 against b: 1.2e-4
+   m, 2.6e-4 m/s); 1e-5 rad and rad/s where the hover flight's errors are 0. Every difference's size alone is in
+   docs/physics.md ("Agreement with drone-models (the Crazyflie)"); ``python
+   tests/quadhover_env/test_agreement_drone_models.py`` prints the tables.
 """
 
 from __future__ import annotations
