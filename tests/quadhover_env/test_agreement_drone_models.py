@@ -5,12 +5,12 @@ Both start in the air, 2 m up, at rest and at hover, without wind, and get the s
 over each 10 ms control period, 0.8 s each (:func:`sequences`): hover trim; a collective step (+5 % of the hover
 speed for 0.4 s); roll and pitch doublets (one side against the other, 0.2 s each way); a yaw step (the
 counter-clockwise pair against the clockwise pair, 0.4 s); each after 0.1 s of hover. QuadHover flies them in
-its compiled kernel (:func:`quadhover_env.kernel.integrate`, one RK4 step a period: the env's default);
-drone-models' derivative is integrated here by RK4 at 2.5 ms (its own error: < 1e-9 in every quantity, against
-0.5 ms). Compared at every period boundary: position (m), attitude (the angle of the rotation from one attitude
-to the other, rad), world velocity (m/s), body rates (rad/s), each the largest difference over the flight.
-Every comparison runs with the motor lag off (rotors at the command; drone-models without its rotor state)
-and on.
+the env's simulator (:class:`~quadhover_env.simulator.HoverSimulator`, the commands as actions, one RK4 step a
+period: the env's default); drone-models' derivative is integrated here by RK4 at 2.5 ms (its own error: < 1e-9
+in every quantity, against 0.5 ms). Compared at every period boundary: position (m), attitude (the angle of
+the rotation from one attitude to the other, rad), world velocity (m/s), body rates (rad/s), each the largest
+difference over the flight. Every comparison runs with the motor lag off (rotors at the command; drone-models
+without its rotor state) and on.
 
 Frames: drone-models' world is z-up, its body FLU; QuadHover's NED and FRD. Each is the other turned half a turn
 about x, F = diag(1, -1, -1): p = F p_dm, v = F v_dm, omega = F omega_dm, R = F R_dm F (roll the same, pitch and
@@ -59,10 +59,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from quadhover_env import VEHICLES, Vehicle, kernel
+from quadhover_env import VEHICLES, EnvOptions, Vehicle
 from quadhover_env.params import QuadParams
 from quadhover_env.scenarios import DT
+from quadhover_env.simulator import HoverSimulator
+from quadhover_env.spaces import omega_to_action
 from quadhover_env.state import S
+from quadhover_env.vehicle import P
 
 pytestmark = pytest.mark.skipif(sys.version_info < (3, 11), reason="drone-models needs Python >= 3.11 (tomllib)")
 
@@ -171,21 +174,22 @@ def _to_quadhover(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def fly_quadhover(vehicles: list[Vehicle], x0: np.ndarray, commands: np.ndarray):
-    """QuadHover's kernel, row i flying ``vehicles[i]`` from ``x0[i]`` (B, 12) under ``commands`` (P, B, 4), rad/s
-    in QuadHover's rotor order, one RK4 step a period (the env's default); motors from the first command.
+    """QuadHover's simulator (the env's: :class:`~quadhover_env.simulator.HoverSimulator`, one RK4 step a
+    period), copy i flying ``vehicles[i]`` from ``x0[i]`` (B, 12) under ``commands`` (P, B, 4), rad/s in
+    QuadHover's rotor order, given as the env's actions (a = 2 w / omega_max - 1); motors from the first command.
     Returns the states (P + 1, B, 12) and rotation matrices (P + 1, B, 3, 3) at the period boundaries."""
     n = len(x0)
-    state, command = x0.copy(), commands[0].copy()
-    fleet = kernel.Fleet(
-        vehicle=np.array([v.as_array() for v in vehicles]), hover_action=np.zeros(n), sensing=np.zeros(n, bool),
-        target=np.zeros((n, 3)), state=state, motor=command.copy(), line=np.zeros((n, 1, 4)), command=command,
-        steps=np.zeros(n, np.int64), bias=np.zeros((n, 12)), keys=np.zeros(n, np.uint64), drift=np.zeros((n, 12)),
-        last=np.zeros((n, 4)))
-    out = [state.copy()]
+    sim = HoverSimulator(n, EnvOptions(scenario="hover", vehicle=list(vehicles)))
+    sim.reset(np.arange(n), [np.random.default_rng(0) for _ in range(n)])
+    sim.state[:] = x0
+    sim.rotor_speeds[:] = sim.command[:] = commands[0]
+    sim.line[:] = commands[0][:, None, :]
+    omega_max = sim.description[:, P.omega_max, None]
+    out = [sim.state.copy()]
     for c in commands:
-        command[:] = c
-        kernel.integrate(fleet, np.zeros((n, 3)), DT, 1)
-        out.append(state.copy())
+        sim.step(omega_to_action(c, omega_max))
+        assert not sim.code.any(), sim.code  # no episode ends (tilt, bounds) in these flights
+        out.append(sim.state.copy())
     x = np.array(out)
     r = Rotation.from_euler("ZYX", x[..., [S.PSI, S.THETA, S.PHI]].reshape(-1, 3)).as_matrix()
     return x, r.reshape(x.shape[:-1] + (3, 3))
