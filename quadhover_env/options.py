@@ -235,7 +235,7 @@ def _randomize_json(randomize: Randomization | None):
         return None
     if RANDOMIZATIONS.get(randomize.name) == randomize:
         return randomize.name
-    out = {"name": randomize.name, "ranges": randomize.as_dict()}
+    out: dict[str, Any] = {"name": randomize.name, "ranges": randomize.as_dict()}
     if randomize.min_thrust_to_weight != MIN_THRUST_TO_WEIGHT:
         out["min_thrust_to_weight"] = randomize.min_thrust_to_weight
     return out

@@ -1,7 +1,8 @@
 """The named vehicles: ``ideal`` (the paper's model), ``realistic`` (the paper's 4.34 kg airframe with
-the imperfections of a real one) and ``crazyflie`` (the Crazyflie 2.x, from published identification).
+the imperfections of a real one) and ``crazyflie`` (the Crazyflie 2.x, drone-models' identified ``cf2x_L250``).
 
-Every number's source is beside it here and in docs/physics.md ("The realistic vehicle", "The Crazyflie").
+Every number's source is beside it here and in docs/physics.md ("The `realistic` preset", "Agreement with
+drone-models (the Crazyflie)").
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ REALISTIC = Vehicle(
 """
 
 VEHICLES: dict[str, Vehicle] = {"ideal": Vehicle(), "realistic": REALISTIC}
-"""Named vehicles: ``ideal`` (default; the paper's model) and ``realistic``."""
+"""Named vehicles: ``ideal`` (default; the paper's model), ``realistic`` and ``crazyflie`` (added below)."""
 
 
 def get_vehicle(vehicle: str | Vehicle | None) -> Vehicle:

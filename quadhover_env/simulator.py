@@ -232,15 +232,15 @@ class HoverSimulator:
         cost that grows with the resets only.
         """
         if i is not None:
-            out = {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
-            out["thrust_to_weight"] = float(thrust_to_weight(self.description[i]))
-            return out
+            one = {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+            one["thrust_to_weight"] = float(thrust_to_weight(self.description[i]))
+            return one
         if rows is None:
             columns = self.description.T.copy()
         else:
             columns = np.zeros((len(self.description_keys), self.num_envs))
             columns[:, rows] = self.description[rows].T
-        out = dict(zip(self.description_keys, columns))
+        out: dict[str, np.ndarray] = dict(zip(self.description_keys, columns))
         ratio = np.zeros(self.num_envs)
         ratio[slice(None) if rows is None else rows] = thrust_to_weight(self.description if rows is None
                                                                         else self.description[rows])
