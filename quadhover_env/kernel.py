@@ -119,16 +119,16 @@ class Fleet(NamedTuple):
 
 
 class D(IntEnum):
-    """Columns of ``Fleet.derived``: the motor lag's coefficients for spinning up (7 from ``LAG_UP``) and
-    down (7 from ``LAG_DOWN``), :func:`~quadhover_env.motor.lag_coefficients` of the sub-step; per sensor
+    """Columns of ``Fleet.derived``: the motor lag's coefficients for spinning up (10 from ``LAG_UP``) and
+    down (10 from ``LAG_DOWN``), :func:`~quadhover_env.motor.lag_coefficients` of the sub-step; per sensor
     group (:class:`~quadhover_env.vehicle.SN`) the Gauss-Markov factor a = exp(-dt / tau) (from
     ``MARKOV_A``) and the innovation's std sqrt(1 - a^2) std (from ``MARKOV_SPREAD``)."""
 
     LAG_UP = 0
-    LAG_DOWN = 7
-    MARKOV_A = 14
-    MARKOV_SPREAD = 18
-    END = 22
+    LAG_DOWN = 10
+    MARKOV_A = 20
+    MARKOV_SPREAD = 24
+    END = 28
 
 
 class StepIO(NamedTuple):
@@ -266,16 +266,19 @@ def _derivative(x, wrench, wind, row, out):
 
 
 @_jit_called
-def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
+def _derivative_full(x, squares, speeds, accels, wind, row, arms, effects, out):
     """The 12 state derivatives of a vehicle with the effects ``effects`` = (ground effect, translational
-    lift, rotor drag / flapping, frame drag, trim) switched on or off, at the (mean) squared rotor speeds
-    ``squares`` and rotor speeds ``speeds``, rotors at ``arms`` (:func:`~quadhover_env.dynamics.rotor_arms`).
+    lift, rotor drag / flapping, frame drag, trim, rotor inertia) switched on or off, at the (mean)
+    squared rotor speeds ``squares``, rotor speeds ``speeds`` and accelerations ``accels``, rotors at
+    ``arms`` (:func:`~quadhover_env.dynamics.rotor_arms`).
 
     Rotor thrusts f_i = b s_i (x the ground-effect gain of rotor i's height) (+ translational lift);
     torques from the rotor positions; body forces (rotor drag, frame drag, trim force) rotated to the
-    world once; the paper's linear drag; the rigid body.
+    world once; the rotors' angular momentum L = -J_r (w1 - w2 + w3 - w4) e3 (1 and 3 spin
+    counter-clockwise seen from above, about -e3) adds -omega x L and -dL/dt to the torque; the
+    paper's linear drag; the rigid body.
     """
-    ground, lift, rotor_aero, frame, trim = effects
+    ground, lift, rotor_aero, frame, trim, inertia = effects
     s1, s2, s3, s4 = squares
     wx, wy, wz = wind
     p, q, r = x[S.P], x[S.Q], x[S.R]
@@ -314,6 +317,11 @@ def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
     if trim:
         bx, by, bz = bx + row[P.trim_force_x], by + row[P.trim_force_y], bz + row[P.trim_force_z]
         tx, ty, tz = tx + row[P.trim_torque_x], ty + row[P.trim_torque_y], tz + row[P.trim_torque_z]
+    if inertia:  # -omega x L = J_r W (q, -p, 0) and -dL/dt = J_r W' e3, W = w1 - w2 + w3 - w4
+        w1, w2, w3, w4 = speeds
+        a1, a2, a3, a4 = accels
+        spin = row[P.rotor_inertia] * (w1 - w2 + w3 - w4)
+        tx, ty, tz = tx + spin * q, ty - spin * p, tz + row[P.rotor_inertia] * (a1 - a2 + a3 - a4)
     fx, fy, fz = _rotate(rot, bx, by, bz)
     lx, ly, lz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, row[P.drag_xy], row[P.drag_xy], row[P.drag_z])
     d = _rigid_body_rates(
@@ -325,13 +333,13 @@ def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
 
 
 @_jit
-def _slope(x, squares, speeds, wind, row, geometry, out):
+def _slope(x, squares, speeds, accels, wind, row, geometry, out):
     """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds).
 
     ``geometry`` None (a fleet of paper vehicles: numba compiles this function without the full model)
     or (rotor arms, effects, full) (full: the vehicle uses the full model)."""
     if geometry is not None and geometry[2]:
-        _derivative_full(x, squares, speeds, wind, row, geometry[0], geometry[1], out)
+        _derivative_full(x, squares, speeds, accels, wind, row, geometry[0], geometry[1], out)
     else:
         s1, s2, s3, s4 = squares
         _derivative(x, _rotor_wrench_squares(s1, s2, s3, s4, row[P.b], row[P.d], row[P.k]), wind, row, out)
@@ -363,24 +371,26 @@ def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work)
     if not lagging:  # instant motors: every stage at the command
         w0 = wm = wf = (c1, c2, c3, c4)
         s0 = sm = sf = (c1 * c1, c2 * c2, c3 * c3, c4 * c4)
+        r0 = rm = rf = (0.0, 0.0, 0.0, 0.0)
     for _ in range(substeps):
         if lagging:
-            a1, b1, a2, b2, a3, b3, m1 = _lagged(m1, c1, up, down)
-            d1, e1, d2, e2, d3, e3, m2 = _lagged(m2, c2, up, down)
-            g1, j1, g2, j2, g3, j3, m3 = _lagged(m3, c3, up, down)
-            n1, o1, n2, o2, n3, o3, m4 = _lagged(m4, c4, up, down)
+            a1, b1, a2, b2, a3, b3, u1, v1, y1, m1 = _lagged(m1, c1, up, down)
+            d1, e1, d2, e2, d3, e3, u2, v2, y2, m2 = _lagged(m2, c2, up, down)
+            g1, j1, g2, j2, g3, j3, u3, v3, y3, m3 = _lagged(m3, c3, up, down)
+            n1, o1, n2, o2, n3, o3, u4, v4, y4, m4 = _lagged(m4, c4, up, down)
             w0, wm, wf = (a1, d1, g1, n1), (a2, d2, g2, n2), (a3, d3, g3, n3)
             s0, sm, sf = (b1, e1, j1, o1), (b2, e2, j2, o2), (b3, e3, j3, o3)
-        _slope(x, s0, w0, wind, row, geometry, k1)
+            r0, rm, rf = (u1, u2, u3, u4), (v1, v2, v3, v4), (y1, y2, y3, y4)
+        _slope(x, s0, w0, r0, wind, row, geometry, k1)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k1[j]
-        _slope(tmp, sm, wm, wind, row, geometry, k2)
+        _slope(tmp, sm, wm, rm, wind, row, geometry, k2)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k2[j]
-        _slope(tmp, sm, wm, wind, row, geometry, k3)
+        _slope(tmp, sm, wm, rm, wind, row, geometry, k3)
         for j in range(12):
             tmp[j] = x[j] + h * k3[j]
-        _slope(tmp, sf, wf, wind, row, geometry, k4)
+        _slope(tmp, sf, wf, rf, wind, row, geometry, k4)
         for j in range(12):
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -396,8 +406,9 @@ def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work)
 
 @_jit
 def _coefficients(c, first):
-    """The 7 lag coefficients of row ``c`` of ``Fleet.derived`` from column ``first``, as a tuple."""
-    return (c[first], c[first + 1], c[first + 2], c[first + 3], c[first + 4], c[first + 5], c[first + 6])
+    """The 10 lag coefficients of row ``c`` of ``Fleet.derived`` from column ``first``, as a tuple."""
+    return (c[first], c[first + 1], c[first + 2], c[first + 3], c[first + 4], c[first + 5], c[first + 6],
+            c[first + 7], c[first + 8], c[first + 9])
 
 
 @_jit
@@ -406,7 +417,7 @@ def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps
     returns its impact speed. The stages its description switches off are skipped; ``model`` None: a
     fleet of paper vehicles (the full model is not compiled in)."""
     row = vehicle[i]
-    lag = (row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0,
+    lag = (row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0 or row[P.rotor_inertia] > 0.0,
            _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
     m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
@@ -430,8 +441,9 @@ def _geometry(row):
         row[P.frame_drag_xy] != 0.0 or row[P.frame_drag_z] != 0.0,
         (row[P.trim_force_x] != 0.0 or row[P.trim_force_y] != 0.0 or row[P.trim_force_z] != 0.0
          or row[P.trim_torque_x] != 0.0 or row[P.trim_torque_y] != 0.0 or row[P.trim_torque_z] != 0.0),
+        row[P.rotor_inertia] != 0.0,
     )
-    full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4]
+    full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4] or effects[5]
     return _rotor_arms(row[P.d], layout_x), effects, full
 
 
@@ -626,7 +638,7 @@ def paper_only(descriptions: np.ndarray) -> bool:
     """Whether every description row (N, F) is the paper's model: ``+`` layout, no ground effect, rotor or
     frame aerodynamics, trim or sensor model (motor lag and delay are in the paper kernel too)."""
     d = np.asarray(descriptions)
-    off = [P.layout, P.ground_effect, P.k_h, P.k_d, P.k_z, P.k_flap, P.frame_drag_xy, P.frame_drag_z,
+    off = [P.layout, P.ground_effect, P.rotor_inertia, P.k_h, P.k_d, P.k_z, P.k_flap, P.frame_drag_xy, P.frame_drag_z,
            *range(P.trim_force_x, P.trim_torque_z + 1), *range(P.noise_position, P.noise_bias_rate + 1)]
     return bool(np.all(d[:, off] == 0.0))
 
@@ -705,7 +717,7 @@ def _derive(vehicle, rows, h, dt, derived):
     for i in rows:
         row = vehicle[i]
         up, down = _lag_coefficients(row[P.motor_tau], h), _lag_coefficients(row[P.motor_tau_down], h)
-        for j in range(7):
+        for j in range(10):
             derived[i, D.LAG_UP + j] = up[j]
             derived[i, D.LAG_DOWN + j] = down[j]
         for g in range(4):

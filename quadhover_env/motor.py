@@ -28,24 +28,25 @@ delta = w0 - c); over an interval [t1, t2] of length L the means are
 c^2 + delta (2 c F1 + delta F2) with F1 = (1 - lam) p + lam E1, F2 = (1 - lam) p^2 + lam E2.
 The coefficients depend only on h / tau: :func:`lag_coefficients` computes them once per vehicle
 (the kernel keeps them for the spin-up and the spin-down constant), :func:`interval_means`
-applies them to one rotor.
+applies them to one rotor. The rotor's acceleration w' (for the rotor-inertia reaction) is
+blended the same way: its point value (c - w0) e^(-t/tau) / tau and its interval mean
+(w(t2) - w(t1)) / L, whose Simpson sum is the exact change of speed over the sub-step.
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["lag_coefficients", "interval_means", "ZERO_LAG"]
-
-ZERO_LAG = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-"""The coefficients of an instant motor (tau = 0): every mean is the command."""
+__all__ = ["lag_coefficients", "interval_means"]
 
 
 def lag_coefficients(tau, h):
-    """(F1, F2) of the stages at t = 0, h/2, h and the decay e^(-h/tau) over the sub-step:
-    (f1_0, f2_0, f1_m, f2_m, f1_1, f2_1, decay). ``tau`` 0 gives :data:`ZERO_LAG`."""
+    """(F1, F2) of the stages at t = 0, h/2, h, their G (the rotor acceleration is (c - w0) G) and the
+    decay e^(-h/tau) over the sub-step: (f1_0, f2_0, f1_m, f2_m, f1_1, f2_1, g_0, g_m, g_1, decay).
+    ``tau`` 0: the instant motor (the speeds at the command; the whole change in the first stage's
+    share of the step, g_0 = 6 / h)."""
     if tau <= 0.0:
-        return ZERO_LAG
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 6.0 / h, 0.0, 0.0, 0.0
     x = h / tau
     a1 = math.exp(-x / 6.0)
     a5 = math.exp(-5.0 * x / 6.0)
@@ -59,20 +60,24 @@ def lag_coefficients(tau, h):
     blend = (x / 0.6) ** 4
     keep = math.exp(-blend)  # 1 - lam
     mean = -math.expm1(-blend)  # lam
+    # the rotor acceleration (c - w0) e^(-t/tau) / tau at the points, its interval means (w(t2) - w(t1)) / L
+    g_0 = keep / tau + mean * (6.0 / h) * -math.expm1(-x / 6.0)
+    g_m = keep * p_m / tau + mean * (1.5 / h) * a1 * -math.expm1(-2.0 * x / 3.0)
+    g_1 = keep * p_1 / tau + mean * (6.0 / h) * a5 * -math.expm1(-x / 6.0)
     return (keep + mean * e1_0, keep + mean * e2_0,
             keep * p_m + mean * e1_m, keep * p_m * p_m + mean * e2_m,
-            keep * p_1 + mean * e1_1, keep * p_1 * p_1 + mean * e2_1, p_1)
+            keep * p_1 + mean * e1_1, keep * p_1 * p_1 + mean * e2_1, g_0, g_m, g_1, p_1)
 
 
 def interval_means(w0, c, coefficients):
-    """One rotor over a sub-step from speed ``w0`` under command ``c``: the stage values (w, w^2) at t = 0,
-    h/2 and h (blends of the point values and the interval means), and the speed at the end:
-    (w_0, s_0, w_m, s_m, w_1, s_1, w_end)."""
-    e1_0, e2_0, e1_m, e2_m, e1_1, e2_1, decay = coefficients
+    """One rotor over a sub-step from speed ``w0`` under command ``c``: the stage values (w, w^2, w') at
+    t = 0, h/2 and h (blends of the point values and the interval means), and the speed at the end:
+    (w_0, s_0, w_m, s_m, w_1, s_1, a_0, a_m, a_1, w_end)."""
+    e1_0, e2_0, e1_m, e2_m, e1_1, e2_1, g_0, g_m, g_1, decay = coefficients
     delta = w0 - c
     c2 = c + c
     cc = c * c
     return (c + delta * e1_0, cc + delta * (c2 * e1_0 + delta * e2_0),
             c + delta * e1_m, cc + delta * (c2 * e1_m + delta * e2_m),
             c + delta * e1_1, cc + delta * (c2 * e1_1 + delta * e2_1),
-            c + delta * decay)
+            -delta * g_0, -delta * g_m, -delta * g_1, c + delta * decay)

@@ -61,6 +61,10 @@ class QuadParams:
     rotor_radius: float = 0.165
     """Rotor (propeller) radius, m: the length scale of the ground effect. Default: the 0.165 m of
     Corke's ``mdl_quadrotor``, the vehicle class the paper flew."""
+    rotor_inertia: float = 0.0
+    """Moment of inertia of each rotor (propeller and motor bell) about its axis, kg.m^2: its spin-up
+    reacts on the body in yaw and its angular momentum adds gyroscopic roll and pitch torques
+    (:mod:`quadhover_env.kernel`, docs/physics.md). 0: not modelled (the paper's model)."""
     layout: str = "+"
     """Rotor layout: ``"+"`` (the paper's: rotors on the body axes, 1 left, 2 rear, 3 right, 4 front)
     or ``"x"`` (the Crazyflie's: the same rotors turned 45 degrees nose-left, 1 rear-left, 2
@@ -74,7 +78,7 @@ class QuadParams:
             value = getattr(self, f.name)
             if f.name == "layout" or (f.name in ("omega_max", "motor_tau_down") and value is None):
                 continue
-            if f.name in ("drag_xy", "drag_z", "motor_tau", "motor_tau_down"):
+            if f.name in ("drag_xy", "drag_z", "motor_tau", "motor_tau_down", "rotor_inertia"):
                 if not (is_real(value) and math.isfinite(value) and value >= 0):
                     raise ValueError(f"QuadParams.{f.name} must be a finite number >= 0, got {value!r}")
                 continue

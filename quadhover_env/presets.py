@@ -97,6 +97,7 @@ _CF_ROTOR_DYN = (7.355623702172756, 0.0, 0.0, 0.00024443862952110715)  # n' = c0
 _CF_DRAG = (0.01471782, 0.01277641)  # N per m/s, body x/y and body z (fitted there for its so_rpy_rotor_drag model)
 _CF_THRUST_MAX = 0.12  # N per rotor
 _CF_PROP_RADIUS = 23.55e-3  # m (marked "TODO check" there)
+_CF_PROP_INERTIA = 34.52e-9  # kg.m^2, each rotor about its axis (marked "TODO seems off" there)
 
 _RPM = 60.0 / (2.0 * math.pi)  # RPM per rad/s
 _CF_A1, _CF_A2 = _CF_RPM2THRUST[1] * _RPM, _CF_RPM2THRUST[2] * _RPM**2  # thrust curve in rad/s: f = A1 w + A2 w^2
@@ -111,7 +112,7 @@ CRAZYFLIE = Vehicle(
         m=_CF_MASS, d=_CF_L * math.sqrt(2.0), b=_CF_B, k=_CF_K, Ix=_CF_J[0], Iy=_CF_J[1], Iz=_CF_J[2],
         drag_xy=_CF_DRAG[0], drag_z=_CF_DRAG[1], omega_max=math.sqrt(_CF_THRUST_MAX / _CF_B),
         motor_tau=1.0 / _CF_ROTOR_DYN[0], motor_tau_down=1.0 / (2.0 * _CF_ROTOR_DYN[3] * _CF_HOVER_OMEGA * _RPM),
-        rotor_radius=_CF_PROP_RADIUS, layout="x",
+        rotor_radius=_CF_PROP_RADIUS, rotor_inertia=_CF_PROP_INERTIA, layout="x",
     ),
     ground_effect=True,
 )
@@ -150,6 +151,9 @@ docs/physics.md, "Agreement with drone-models (the Crazyflie)", has the remainin
   below it runs there with a time constant e / 2 (at the start) to e (at the end) longer.
 * ``rotor_radius`` 0.02355 m (``prop_radius``, marked "TODO check" there): the length scale of QuadHover's
   ground effect, which drone-models does not model.
+* ``rotor_inertia`` 34.52e-9 kg.m^2 (``prop_inertia``, marked "TODO seems off" there; a 45 mm propeller of
+  0.5 g as a rod gives 8e-8, the motor's rotor adds to it): in a yaw step under the motor lag the rotors'
+  spin-up adds about half again to the drag torque at first (docs/physics.md).
 * ``layout`` x: drone-models' motors M1 (front right), M2 (rear right), M3 (rear left), M4 (front left) are
   QuadHover's rotors 3, 2, 1, 4; its mixing matrix spins M1 and M3 counter-clockwise seen from above, as
   QuadHover's rotors 1 and 3 (and as Bitcraze's firmware mixes yaw).

@@ -33,12 +33,12 @@ _COLUMN = {k: j for j, k in enumerate(DESCRIPTION_KEYS)}
 _INERTIA_COLUMNS = [_COLUMN[k] for k in ("Ix", "Iy", "Iz")]
 _NOISE_COLUMNS = [j for k, j in _COLUMN.items() if k.startswith("noise_") and not k.startswith("noise_tau_")]
 _PARAM_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau", "motor_tau_down",
-                 "rotor_radius")
+                 "rotor_radius", "rotor_inertia")
 _AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height", "frame_drag_xy", "frame_drag_z", "k_h")
 _TRIM_FIELDS = tuple(f"trim_{kind}_{axis}" for kind in ("force", "torque") for axis in "xyz")
 FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau", "inertia", "k_d", "k_z", "k_flap",
           "hub_height", "delay_steps", "noise", "motor_tau_down", "rotor_radius", "frame_drag_xy", "frame_drag_z",
-          "k_h", *_TRIM_FIELDS, "thrust_to_weight")
+          "k_h", *_TRIM_FIELDS, "thrust_to_weight", "rotor_inertia")
 """Randomisable fields, in draw order (fields added later come last, so a distribution over the older
 ones draws as it did). ``thrust_to_weight`` sets the motor limit omega_max = sqrt(T/W m g / 4 b) from
 the drawn m and b; the ``trim_*`` fields (body-frame N and N.m) may be negative."""

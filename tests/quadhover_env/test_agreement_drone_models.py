@@ -20,18 +20,15 @@ scalar-first form to its scalar-last quaternion, and its docstring warns against
 
 1. The paper's ``+`` vehicle written in drone-models' parameters (:func:`paper_in_drone_models`): the same
    equations in both, so they agree to the integrators' error. Measured: 4e-9 (m, m/s; angles and rates
-   ~1e-13) lag off; lag on 6e-6 rad, 2e-6 m, 1e-5 m/s. The lag's share is QuadHover's: its motor stage gives each
-   RK4 stage the rotors' mean over the stage's share of the step (quadhover_env/motor.py), exact for the
-   thrust's impulse but second order in attitude and position (the error quarters with each halving of the
-   step; 4e-8 rad with the exact speeds sampled at the stage times, the scheme before). Tolerances: 1e-7 lag
-   off, 3e-5 lag on.
+   ~1e-13) lag off, 5e-9 lag on (QuadHover's motor stage keeps RK4's fourth order for a lag this slow,
+   quadhover_env/motor.py). Tolerances: 1e-7 lag off, 3e-5 lag on.
 2. The Crazyflie in the same equations (:func:`same_equations`): drone-models' ``cf2x_L250`` (mass, inertia,
    lever arm, mixing matrix) with QuadHover's thrust, torque, lag and isotropic drag, against
    ``VEHICLES["crazyflie"]`` with drag_z = drag_xy and no ground effect. It checks the x layout, the motor map
    M1..M4 -> rotors 3, 2, 1, 4, and the spin directions (the yaw step turns the nose right in drone-models and
    in QuadHover by the same angle). Measured 8e-9 lag off, 1e-5 lag on; tolerances as in 1.
-3. The Crazyflie as drone-models has it (``cf2x_L250``, propeller inertia 0: QuadHover has no rotor inertia)
-   against ``VEHICLES["crazyflie"]`` (ground effect on). Each error is at most 7 % of the motion it measures
+3. The Crazyflie as drone-models has it (``cf2x_L250``, its propeller inertia included) against
+   ``VEHICLES["crazyflie"]`` (ground effect on; the same rotor inertia). Each error is at most 7 % of the motion it measures
    (:data:`RELATIVE`; the motion: the largest departure of drone-models' flight from its start) plus a floor
    (:data:`FLOOR`). The 7 %: QuadHover's thrust b w^2 is the quadratic through drone-models' a1 n + a2 n^2 at
    hover, so both hover at the same speed, but its slope there is 6.1 % lower (a1 < 0): a step of rotor speed
@@ -196,8 +193,11 @@ def fly_quadhover(vehicles: list[Vehicle], x0: np.ndarray, commands: np.ndarray)
 
 
 def instant(vehicle: Vehicle) -> Vehicle:
-    """``vehicle`` with instant motors."""
-    return dataclasses.replace(vehicle, params=dataclasses.replace(vehicle.params, motor_tau=0.0, motor_tau_down=None))
+    """``vehicle`` with instant motors, as drone-models without its rotor state: and so without rotor inertia
+    (drone-models' rotors then have no acceleration to react to; QuadHover's instant motor with a rotor inertia
+    gives the step's whole angular impulse J_r dw, which drone-models leaves out)."""
+    return dataclasses.replace(vehicle, params=dataclasses.replace(vehicle.params, motor_tau=0.0, motor_tau_down=None,
+                                                                   rotor_inertia=0.0))
 
 
 def fly(vehicle: Vehicle, model: Callable, commands: np.ndarray, rotor_motor=(0, 1, 2, 3)) -> dict:
@@ -306,12 +306,11 @@ def crazyflie_commands() -> np.ndarray:
 
 
 def crazyflie_in_drone_models(dynamics: Callable, load_params: Callable, **changes) -> Callable:
-    """drone-models' ``dynamics`` with ``cf2x_L250``'s parameters, propeller inertia 0 (QuadHover has no rotor
-    inertia; docs/physics.md has the size of its effects) and ``changes``."""
+    """drone-models' ``dynamics`` with ``cf2x_L250``'s parameters (its propeller inertia included) and ``changes``."""
     params = load_params("first_principles", "cf2x_L250")
     names = ("mass", "L", "gravity_vec", "J", "J_inv", "rpm2thrust", "rpm2torque", "mixing_matrix", "drag_matrix",
-             "rotor_dyn_coef")
-    return functools.partial(dynamics, **{**{n: params[n] for n in names}, "prop_inertia": 0.0, **changes})
+             "rotor_dyn_coef", "prop_inertia")
+    return functools.partial(dynamics, **{**{n: params[n] for n in names}, **changes})
 
 
 def as_quadhover_model(vehicle: Vehicle) -> dict:
@@ -320,7 +319,7 @@ def as_quadhover_model(vehicle: Vehicle) -> dict:
     p, c = vehicle.params, (2.0 * math.pi / 60.0) ** 2
     return {"rpm2thrust": np.array([0.0, 0.0, p.b * c]), "rpm2torque": np.array([0.0, 0.0, p.k * c]),
             "rotor_dyn_coef": np.array([1.0 / p.motor_tau, 0.0, 1.0 / p.spin_down_tau, 0.0]),
-            "drag_matrix": -p.drag_xy * np.eye(3)}
+            "drag_matrix": -p.drag_xy * np.eye(3), "prop_inertia": p.rotor_inertia}
 
 
 def same_equations(vehicle: Vehicle) -> Vehicle:
@@ -364,7 +363,9 @@ def error_budget(dynamics: Callable, load_params: Callable) -> dict[str, dict[bo
         "drag axes": (dataclasses.replace(cf, ground_effect=False), {**base, "drag_matrix": real["drag_matrix"]}),
         "motor model": (same_equations(cf), {**base, "rotor_dyn_coef": real["rotor_dyn_coef"]}),
         "ground effect": (dataclasses.replace(same_equations(cf), ground_effect=True), base),
-        "propeller inertia": (same_equations(cf), {**base, "prop_inertia": real["prop_inertia"]}),
+        "propeller inertia": (same_equations(dataclasses.replace(cf, params=dataclasses.replace(cf.params,
+                                                                                                rotor_inertia=0.0))),
+                              base),
         "all": (cf, {}),
     }
     out = {}

@@ -81,7 +81,7 @@ def test_the_stage_values_integrate_the_lagged_thrust_within_its_bound_for_every
             v = interval_means(w0, c, lag_coefficients(tau, h))
             simpson = (v[1] + 4 * v[3] + v[5]) / 6
             worst = max(worst, abs(simpson - exact_mean_square(w0, c, tau, h)) / abs(w0 * w0 - c * c))
-            assert v[6] == pytest.approx(c + (w0 - c) * math.exp(-x), rel=1e-12, abs=1e-15)
+            assert v[9] == pytest.approx(c + (w0 - c) * math.exp(-x), rel=1e-12, abs=1e-15)
     assert worst < 1.5e-4
 
 
@@ -360,3 +360,37 @@ def test_the_realistic_presets_wind_moment_is_the_flapping_tilt_of_the_thrust_at
     # the linear horizontal drag at hover is the paper's 1 N/(m/s): drag_xy + the rotors' share
     assert p.drag_xy + 4 * w * a.k_d == pytest.approx(1.0, rel=1e-12)
     assert v.thrust_to_weight == pytest.approx(2.0)
+
+
+# ---- rotor inertia ----------------------------------------------------------------------------------------
+def test_rotor_spin_up_reacts_in_yaw_and_rotor_momentum_is_gyroscopic():
+    """The rotors' angular momentum L = -J_r (w1 - w2 + w3 - w4) e3: spinning up the counter-clockwise pair (1, 3)
+    yaws the body nose-right by J_r dW/dt; rolling with unequal pairs pitches it by -J_r W p."""
+    j_r, tau, dw = 3e-5, 0.05, 50.0
+    p = dataclasses.replace(BARE, k=1e-30, rotor_inertia=j_r, motor_tau=tau)  # no drag torque: the reaction alone
+    v = Vehicle(params=p)
+    w = p.hover_omega
+    acc = (fly(v, in_air(), [w] * 4, [w + dw, w, w + dw, w], dt=1e-7)[0] - in_air()) / 1e-7
+    assert acc[S.R] == pytest.approx(j_r * 2 * dw / tau / p.Iz, rel=1e-4)
+    spin = 100.0  # W = w1 - w2 + w3 - w4
+    x = in_air()
+    x[S.P] = 0.5
+    speeds = [w + spin / 4, w - spin / 4, w + spin / 4, w - spin / 4]
+    acc = acceleration(Vehicle(params=dataclasses.replace(BARE, k=1e-30, rotor_inertia=j_r)), x, speeds)
+    assert acc[S.Q] == pytest.approx((-j_r * spin * 0.5 - (p.Ix - p.Iz) * 0.5 * 0.0) / p.Iy, rel=1e-4)
+
+
+@pytest.mark.parametrize("tau", [0.0, 1e-9, 1e-3, 0.05])
+def test_rotor_inertia_conserves_the_angular_momentum_about_the_yaw_axis(tau):
+    """Without drag torque, Iz r + L_z stays 0: a step of the counter-clockwise pair's speed by dw leaves the body
+    yawing at J_r (2 dw_actual) / Iz, for every motor constant (an instant motor gives the whole impulse at once,
+    in the first stage's share of the step)."""
+    j_r, dw = 3e-5, 80.0
+    p = dataclasses.replace(BARE, k=1e-30, rotor_inertia=j_r, motor_tau=tau)
+    w = p.hover_omega
+    x, m = in_air(), np.full(4, w)
+    for _ in range(3):
+        x, m = fly(Vehicle(params=p), x, m, [w + dw, w, w + dw, w])
+    spin_change = (m[0] - w) + (m[2] - w) - (m[1] - w) - (m[3] - w)
+    # exact for a fast lag (the interval means); a slow one keeps RK4's point values: Simpson's (h/tau)^4 / 2880
+    assert x[S.R] == pytest.approx(j_r * spin_change / p.Iz, rel=1e-9 if tau < 1e-3 else 1e-6)
