@@ -26,9 +26,10 @@ scalar-first form to its scalar-last quaternion, and its docstring warns against
    lever arm, mixing matrix) with QuadHover's thrust, torque, lag and isotropic drag, against
    ``VEHICLES["crazyflie"]`` with drag_z = drag_xy and no ground effect. It checks the x layout, the motor map
    M1..M4 -> rotors 3, 2, 1, 4, and the spin directions (the yaw step turns the nose right in drone-models and
-   in QuadHover by the same angle). Measured 8e-9 lag off, 1e-5 lag on; tolerances as in 1.
+   in QuadHover by the same angle). Measured 8e-9 lag off, 1e-8 lag on; tolerances as in 1.
 3. The Crazyflie as drone-models has it (``cf2x_L250``, its propeller inertia included) against
-   ``VEHICLES["crazyflie"]`` (ground effect on; the same rotor inertia). Each error is at most 7 % of the motion it measures
+   ``VEHICLES["crazyflie"]`` (ground effect on; the same rotor inertia; both without it with instant motors).
+   Each error is at most 7 % of the motion it measures
    (:data:`RELATIVE`; the motion: the largest departure of drone-models' flight from its start) plus a floor
    (:data:`FLOOR`). The 7 %: QuadHover's thrust b w^2 is the quadratic through drone-models' a1 n + a2 n^2 at
    hover, so both hover at the same speed, but its slope there is 6.1 % lower (a1 < 0): a step of rotor speed
