@@ -81,7 +81,7 @@ from .state import S
 from .vehicle import P
 
 __all__ = ["PARALLEL_MIN_ENVS", "D", "Fleet", "StepIO", "derive", "end_code", "integrate", "observe",
-           "observe_measured", "paper_only", "parallel_chunks", "step"]
+           "needs_derived", "observe_measured", "paper_only", "parallel_chunks", "step"]
 
 
 class Fleet(NamedTuple):
@@ -661,17 +661,10 @@ def parallel_chunks(num_envs: int, num_threads: int | None) -> int:
 
 
 # ---- observation and integration alone -----------------------------------------------------------------
-@_compiled
-def _observe(fleet, obs):
-    named = Fleet(*fleet)
-    state, target = named.state, named.target
-    for i in range(state.shape[0]):
-        _observe_row(i, state, target, obs)
-
-
 def observe(fleet: Fleet, obs: np.ndarray) -> None:
-    """Fill ``obs`` (N, 12) float32 with the true observation of every vehicle, clipped."""
-    _observe(tuple(fleet), obs)
+    """Fill ``obs`` (N, 12) float32 with the true observation of every vehicle, clipped (the compiled
+    entry of :func:`observe_measured` without the sensor stage: the paper fleet's, compiled once)."""
+    _observe_measured(np.arange(len(fleet.state)), tuple(fleet), obs, None)
 
 
 @_compiled
@@ -728,6 +721,14 @@ def _derive(vehicle, rows, h, dt, derived):
                 spread = np.sqrt(-np.expm1(-2.0 * dt / tau)) * std
             derived[i, D.MARKOV_A + g] = a
             derived[i, D.MARKOV_SPREAD + g] = spread
+
+
+def needs_derived(descriptions: np.ndarray) -> bool:
+    """Whether any description row (N, F) has a motor lag, a rotor inertia or a correlated sensor group
+    (else ``Fleet.derived`` is never read and need not be filled)."""
+    d = np.asarray(descriptions)
+    cols = [P.motor_tau, P.motor_tau_down, P.rotor_inertia, *range(P.noise_tau_position, P.noise_tau_rate + 1)]
+    return bool(np.any(d[:, cols] != 0.0))
 
 
 def derive(fleet: Fleet, rows: np.ndarray, dt: float, substeps: int) -> None:

@@ -177,7 +177,9 @@ class HoverSimulator:
             vehicle=self.description, hover_action=self.hover_action, sensing=self.sensing, target=self.target,
             state=self.state, motor=self.rotor_speeds, line=self.line, command=self.command, steps=self.steps,
             bias=self.bias, keys=self.keys, drift=self.drift, derived=self._derived, last=self._last_action)
-        kernel.derive(self.fleet, np.arange(n), self.dt, self.substeps)
+        self._derives = self.randomize is not None or kernel.needs_derived(self._base_description)
+        if self._derives:
+            kernel.derive(self.fleet, np.arange(n), self.dt, self.substeps)
         self.paper_only = self.randomize is None and kernel.paper_only(self._base_description)
         """Whether every copy flies the paper's model (the kernel is then compiled without the others)."""
         """The kernel's view of the arrays above (the same arrays, updated in place)."""
@@ -265,7 +267,8 @@ class HoverSimulator:
             u = np.array([rng.random(len(self.randomize.ranges)) for rng in rngs]).reshape(len(index), -1)
             self.description[index] = self.randomize.draw(self._base_description[index], u, self._floating_limit[index])
             self._pack(index)
-            kernel.derive(self.fleet, index, self.dt, self.substeps)
+            if self._derives:
+                kernel.derive(self.fleet, index, self.dt, self.substeps)
         for sensed in np.flatnonzero(self.sensing[index]):
             i, rng = int(index[sensed]), rngs[int(sensed)]
             self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)
