@@ -8,18 +8,24 @@ for each of N vehicles in one call, the stages of each control period of a step 
 1. command: action -> rotor-speed command (clipped to the motor range), into the vehicle's delay
    line; the command of ``delay_steps`` steps ago comes out;
 2. integrate: ``substeps`` RK4 sub-steps with the wind held over the period; the rotor speeds follow
-   the command through the exact solution of the first-order motor lag (evaluated at each RK4
-   stage time), and the rotor drag / flapping wrench is re-evaluated at each stage; ground contact
-   after each sub-step;
+   the command through the first-order motor lag (spin-up and spin-down constants), each RK4 stage
+   seeing the exact mean speed and squared speed over its share of the sub-step
+   (:mod:`quadhover_env.motor`); a vehicle with any effect beyond the paper's model (``x`` layout,
+   ground effect, translational lift, rotor drag / flapping, frame drag, trim) takes the full
+   derivative (:func:`_derivative_full`), re-evaluated at each stage, the paper's vehicle its own
+   (:func:`_derivative`); ground contact after each sub-step;
 3. observe, reward (from the true observation) and end code;
-4. sensor: bias + counter-based Gaussian noise on the observation the policy sees;
+4. sensor: bias + counter-based Gaussian noise on the observation the policy sees, white or
+   first-order Gauss-Markov per observation group;
 5. non-finite: a vehicle whose state is no longer finite (parameters that overflow, say) ends its
    episode ("non_finite"): its observation's NaN entries read 0 (every entry stays inside the
    observation space) and its reward is 0. Its state is left as it is, for inspection.
 
 Data: :class:`Fleet` holds the arrays of N vehicles (row i is vehicle i): each vehicle's numbers as
 its description row (:meth:`~quadhover_env.vehicle.Vehicle.describe`, read at the columns
-:class:`~quadhover_env.vehicle.P`), its state, motor speeds, delay line and sensor state.
+:class:`~quadhover_env.vehicle.P`), the constants derived from it once per episode (:func:`derive`,
+columns :class:`D`: the motor lag's coefficients, the Gauss-Markov factors), its state, motor speeds,
+delay line and sensor state.
 :class:`StepIO` holds what a step reads besides the action (wind, reward weights, time step) and
 what it writes (observation, reward, end code). Both are named tuples, built and read by field
 name, so no call can pass one array in another's place; the loop over vehicles takes its arrays out
@@ -60,6 +66,7 @@ checks the next process flies it).
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numba
@@ -73,8 +80,8 @@ from .spaces import O
 from .state import S
 from .vehicle import P
 
-__all__ = ["PARALLEL_MIN_ENVS", "Fleet", "StepIO", "end_code", "integrate", "observe", "observe_measured",
-           "parallel_chunks", "step"]
+__all__ = ["PARALLEL_MIN_ENVS", "D", "Fleet", "StepIO", "derive", "end_code", "integrate", "observe",
+           "needs_derived", "observe_measured", "paper_only", "parallel_chunks", "step"]
 
 
 class Fleet(NamedTuple):
@@ -104,8 +111,24 @@ class Fleet(NamedTuple):
     """(N,) uint64: each episode's sensor-noise key (the counter is the period number)."""
     drift: np.ndarray
     """(N, 12) the time-correlated (Gauss-Markov) part of each vehicle's sensor noise; written."""
+    derived: np.ndarray
+    """(N, len(D)) each vehicle's constants derived from its row for the sub-step and control period
+    (:func:`derive`): the motor lag's coefficients and the sensor's Gauss-Markov factors."""
     last: np.ndarray
     """(N, 4) the previous clipped actions (kept only with an ``action_rate`` weight); written."""
+
+
+class D(IntEnum):
+    """Columns of ``Fleet.derived``: the motor lag's coefficients for spinning up (10 from ``LAG_UP``) and
+    down (10 from ``LAG_DOWN``), :func:`~quadhover_env.motor.lag_coefficients` of the sub-step; per sensor
+    group (:class:`~quadhover_env.vehicle.SN`) the Gauss-Markov factor a = exp(-dt / tau) (from
+    ``MARKOV_A``) and the innovation's std sqrt(1 - a^2) std (from ``MARKOV_SPREAD``)."""
+
+    LAG_UP = 0
+    LAG_DOWN = 10
+    MARKOV_A = 20
+    MARKOV_SPREAD = 24
+    END = 28
 
 
 class StepIO(NamedTuple):
@@ -147,6 +170,7 @@ class _Work(NamedTuple):
 # without numba's Python and C entry wrappers (a third of a small function's compile); the entry points
 # below keep theirs.
 _jit = numba.njit(cache=True, error_model="numpy", forceinline=True, **NO_WRAPPERS)
+_jit_called = numba.njit(cache=True, error_model="numpy", **NO_WRAPPERS)
 _compiled = numba.njit(cache=True, error_model="numpy")
 _compiled_parallel = numba.njit(cache=True, error_model="numpy", parallel=True)
 _rotor_wrench = _jit(dynamics.rotor_wrench)
@@ -241,17 +265,20 @@ def _derivative(x, wrench, wind, row, out):
         out[j] = d[j]
 
 
-@_jit
-def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
+@_jit_called
+def _derivative_full(x, squares, speeds, accels, wind, row, arms, effects, out):
     """The 12 state derivatives of a vehicle with the effects ``effects`` = (ground effect, translational
-    lift, rotor drag / flapping, frame drag, trim) switched on or off, at the (mean) squared rotor speeds
-    ``squares`` and rotor speeds ``speeds``, rotors at ``arms`` (:func:`~quadhover_env.dynamics.rotor_arms`).
+    lift, rotor drag / flapping, frame drag, trim, rotor inertia) switched on or off, at the (mean)
+    squared rotor speeds ``squares``, rotor speeds ``speeds`` and accelerations ``accels``, rotors at
+    ``arms`` (:func:`~quadhover_env.dynamics.rotor_arms`).
 
     Rotor thrusts f_i = b s_i (x the ground-effect gain of rotor i's height) (+ translational lift);
     torques from the rotor positions; body forces (rotor drag, frame drag, trim force) rotated to the
-    world once; the paper's linear drag; the rigid body.
+    world once; the rotors' angular momentum L = -J_r (w1 - w2 + w3 - w4) e3 (1 and 3 spin
+    counter-clockwise seen from above, about -e3) adds -omega x L and -dL/dt to the torque; the
+    paper's linear drag; the rigid body.
     """
-    ground, lift, rotor_aero, frame, trim = effects
+    ground, lift, rotor_aero, frame, trim, inertia = effects
     s1, s2, s3, s4 = squares
     wx, wy, wz = wind
     p, q, r = x[S.P], x[S.Q], x[S.R]
@@ -290,6 +317,11 @@ def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
     if trim:
         bx, by, bz = bx + row[P.trim_force_x], by + row[P.trim_force_y], bz + row[P.trim_force_z]
         tx, ty, tz = tx + row[P.trim_torque_x], ty + row[P.trim_torque_y], tz + row[P.trim_torque_z]
+    if inertia:  # -omega x L = J_r W (q, -p, 0) and -dL/dt = J_r W' e3, W = w1 - w2 + w3 - w4
+        w1, w2, w3, w4 = speeds
+        a1, a2, a3, a4 = accels
+        spin = row[P.rotor_inertia] * (w1 - w2 + w3 - w4)
+        tx, ty, tz = tx + spin * q, ty - spin * p, tz + row[P.rotor_inertia] * (a1 - a2 + a3 - a4)
     fx, fy, fz = _rotate(rot, bx, by, bz)
     lx, ly, lz = _air_drag(x[S.VX], x[S.VY], x[S.VZ], wx, wy, wz, row[P.drag_xy], row[P.drag_xy], row[P.drag_z])
     d = _rigid_body_rates(
@@ -301,10 +333,13 @@ def _derivative_full(x, squares, speeds, wind, row, arms, effects, out):
 
 
 @_jit
-def _slope(x, squares, speeds, wind, row, arms, effects, full, out):
-    """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds)."""
-    if full:
-        _derivative_full(x, squares, speeds, wind, row, arms, effects, out)
+def _slope(x, squares, speeds, accels, wind, row, geometry, out):
+    """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds).
+
+    ``geometry`` None (a fleet of paper vehicles: numba compiles this function without the full model)
+    or (rotor arms, effects, full) (full: the vehicle uses the full model)."""
+    if geometry is not None and geometry[2]:
+        _derivative_full(x, squares, speeds, accels, wind, row, geometry[0], geometry[1], out)
     else:
         s1, s2, s3, s4 = squares
         _derivative(x, _rotor_wrench_squares(s1, s2, s3, s4, row[P.b], row[P.d], row[P.k]), wind, row, out)
@@ -317,10 +352,10 @@ def _lagged(m, c, up, down):
 
 
 @_jit
-def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, substeps, work):
+def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work):
     """``substeps`` RK4 sub-steps of one vehicle (state ``x``) from the rotor speeds ``motor`` under the
-    rotor-speed ``command``, both 4-tuples; ``lag``: None-like (False, ...) or the motor lag's
-    coefficients for spinning up and down (:func:`~quadhover_env.motor.lag_coefficients`).
+    rotor-speed ``command``, both 4-tuples; ``lag``: (lagging, the motor lag's coefficients for spinning
+    up and down (:func:`~quadhover_env.motor.lag_coefficients`)); ``geometry``: see :func:`_slope`.
 
     Each RK4 stage sees the rotors' exact mean speed and squared speed over its share of the
     sub-step (:mod:`quadhover_env.motor`); an instant motor is at its command. Everything per
@@ -336,24 +371,26 @@ def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, subs
     if not lagging:  # instant motors: every stage at the command
         w0 = wm = wf = (c1, c2, c3, c4)
         s0 = sm = sf = (c1 * c1, c2 * c2, c3 * c3, c4 * c4)
+        r0 = rm = rf = (0.0, 0.0, 0.0, 0.0)
     for _ in range(substeps):
         if lagging:
-            a1, b1, a2, b2, a3, b3, m1 = _lagged(m1, c1, up, down)
-            d1, e1, d2, e2, d3, e3, m2 = _lagged(m2, c2, up, down)
-            g1, j1, g2, j2, g3, j3, m3 = _lagged(m3, c3, up, down)
-            n1, o1, n2, o2, n3, o3, m4 = _lagged(m4, c4, up, down)
+            a1, b1, a2, b2, a3, b3, u1, v1, y1, m1 = _lagged(m1, c1, up, down)
+            d1, e1, d2, e2, d3, e3, u2, v2, y2, m2 = _lagged(m2, c2, up, down)
+            g1, j1, g2, j2, g3, j3, u3, v3, y3, m3 = _lagged(m3, c3, up, down)
+            n1, o1, n2, o2, n3, o3, u4, v4, y4, m4 = _lagged(m4, c4, up, down)
             w0, wm, wf = (a1, d1, g1, n1), (a2, d2, g2, n2), (a3, d3, g3, n3)
             s0, sm, sf = (b1, e1, j1, o1), (b2, e2, j2, o2), (b3, e3, j3, o3)
-        _slope(x, s0, w0, wind, row, arms, effects, full, k1)
+            r0, rm, rf = (u1, u2, u3, u4), (v1, v2, v3, v4), (y1, y2, y3, y4)
+        _slope(x, s0, w0, r0, wind, row, geometry, k1)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k1[j]
-        _slope(tmp, sm, wm, wind, row, arms, effects, full, k2)
+        _slope(tmp, sm, wm, rm, wind, row, geometry, k2)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k2[j]
-        _slope(tmp, sm, wm, wind, row, arms, effects, full, k3)
+        _slope(tmp, sm, wm, rm, wind, row, geometry, k3)
         for j in range(12):
             tmp[j] = x[j] + h * k3[j]
-        _slope(tmp, sf, wf, wind, row, arms, effects, full, k4)
+        _slope(tmp, sf, wf, rf, wind, row, geometry, k4)
         for j in range(12):
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -368,14 +405,34 @@ def _rk4_vehicle(x, row, command, motor, lag, arms, effects, full, wind, h, subs
 
 
 @_jit
-def _integrate_row(i, state, command, motor, wind, vehicle, h, substeps, work):
+def _coefficients(c, first):
+    """The 10 lag coefficients of row ``c`` of ``Fleet.derived`` from column ``first``, as a tuple."""
+    return (c[first], c[first + 1], c[first + 2], c[first + 3], c[first + 4], c[first + 5], c[first + 6],
+            c[first + 7], c[first + 8], c[first + 9])
+
+
+@_jit
+def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps, work, model):
     """Vehicle i over one control period under ``wind`` (N, 3) (its rotor speeds ``motor[i]`` updated);
-    returns its impact speed. The stages its description switches off are skipped."""
+    returns its impact speed. The stages its description switches off are skipped; ``model`` None: a
+    fleet of paper vehicles (the full model is not compiled in)."""
     row = vehicle[i]
-    tau_up, tau_down = row[P.motor_tau], row[P.motor_tau_down]
-    lag = (tau_up > 0.0 or tau_down > 0.0, _lag_coefficients(tau_up, h), _lag_coefficients(tau_down, h))
+    lag = (row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0 or row[P.rotor_inertia] > 0.0,
+           _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
     m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
+    w = (wind[i, 0], wind[i, 1], wind[i, 2])
+    if model is None:
+        impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, None, w, h, substeps, work)
+    else:
+        impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, _geometry(row), w, h, substeps, work)
+    motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
+    return impact
+
+
+@_jit
+def _geometry(row):
+    """(rotor arms, effects, full) of a description row: see :func:`_slope`."""
     layout_x = row[P.layout] != 0.0
     effects = (
         row[P.ground_effect] != 0.0,
@@ -384,13 +441,10 @@ def _integrate_row(i, state, command, motor, wind, vehicle, h, substeps, work):
         row[P.frame_drag_xy] != 0.0 or row[P.frame_drag_z] != 0.0,
         (row[P.trim_force_x] != 0.0 or row[P.trim_force_y] != 0.0 or row[P.trim_force_z] != 0.0
          or row[P.trim_torque_x] != 0.0 or row[P.trim_torque_y] != 0.0 or row[P.trim_torque_z] != 0.0),
+        row[P.rotor_inertia] != 0.0,
     )
-    full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4]
-    arms = _rotor_arms(row[P.d], layout_x)
-    impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, arms, effects, full,
-                                          (wind[i, 0], wind[i, 1], wind[i, 2]), h, substeps, work)
-    motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
-    return impact
+    full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4] or effects[5]
+    return _rotor_arms(row[P.d], layout_x), effects, full
 
 
 @_jit
@@ -464,20 +518,17 @@ def end_code(x, target, impact):
 
 
 @_jit
-def _measure_row(i, obs, vehicle, bias, drift, key, counter, noise, dt):
+def _measure_row(i, obs, vehicle, derived, bias, drift, key, counter, noise):
     """The sensor model on row i of ``obs``: + bias + noise, re-clipped. A group with correlation time
     tau > 0 adds its Gauss-Markov state ``drift[i]`` (counter 0, an episode start: std x normal, its
-    stationary law; after: a drift + sqrt(1 - a^2) std x normal, a = exp(-dt / tau)); tau = 0 adds
-    std x normal (white). The normals are the counter-based ones of (key, counter)."""
+    stationary law; after: a drift + sqrt(1 - a^2) std x normal, a = exp(-dt / tau), from ``derived``);
+    tau = 0 adds std x normal (white). The normals are the counter-based ones of (key, counter)."""
     row = vehicle[i]
     fill_ziggurat_normals(key, counter, noise)
     for g in range(4):  # O groups of 3 (position, angle, velocity, rate) are the sensor's noise columns
         std = row[P.noise_position + g]
         tau = row[P.noise_tau_position + g]
-        a, spread = 0.0, 0.0
-        if tau > 0.0 and counter != 0:
-            a = np.exp(-dt / tau)
-            spread = np.sqrt(-np.expm1(-2.0 * dt / tau)) * std
+        a, spread = derived[i, D.MARKOV_A + g], derived[i, D.MARKOV_SPREAD + g]
         for j in range(3 * g, 3 * g + 3):
             if tau > 0.0:
                 drift[i, j] = std * noise[j] if counter == 0 else a * drift[i, j] + spread * noise[j]
@@ -510,7 +561,7 @@ def _finite_row(i, obs):
 # its writes through the arrays of a named tuple were dropped by numba's parfor pass (numba 0.68;
 # tests/test_vehicle.py compares threaded and serial batches).
 @_compiled
-def _vehicles(lo, hi, fleet, io, action):
+def _vehicles(lo, hi, fleet, io, action, model):
     """Vehicles lo..hi-1, one after the other (its data stays in L1, where a pass per stage over every
     vehicle would re-read all of them each time), each through the control periods of the step in
     turn until its episode ends; each period runs the stages of the module docstring, in order. The
@@ -521,7 +572,7 @@ def _vehicles(lo, hi, fleet, io, action):
     once, slowed the realistic vehicle at frame skip 1)."""
     vehicle, hover_action, sensing, target = fleet.vehicle, fleet.hover_action, fleet.sensing, fleet.target
     state, motor, line, command, steps = fleet.state, fleet.motor, fleet.line, fleet.command, fleet.steps
-    bias, keys, last, drift = fleet.bias, fleet.keys, fleet.last, fleet.drift
+    bias, keys, last, drift, derived = fleet.bias, fleet.keys, fleet.last, fleet.drift, fleet.derived
     wind, weights, obs, reward, code, last_wind = io.wind, io.weights, io.obs, io.reward, io.code, io.last_wind
     substeps = io.substeps
     h = io.dt / substeps
@@ -534,12 +585,13 @@ def _vehicles(lo, hi, fleet, io, action):
         flown = 0
         for f in range(periods):
             effort, change = _command_row(i, action, vehicle, hover_action, steps, line, command, last, track)
-            impact = _integrate_row(i, state, command, motor, _period_wind(wind, f), vehicle, h, substeps, work)
+            impact = _integrate_row(i, state, command, motor, _period_wind(wind, f), vehicle, derived, h, substeps,
+                                    work, model)
             _observe_row(i, state, target, obs)
             r = _reward_row(obs[i], effort, change, weights)
             code[i] = end_code(state[i], target[i], impact)
-            if sensing[i]:
-                _measure_row(i, obs, vehicle, bias, drift, keys[i], np.uint64(steps[i] + 1), noise, io.dt)
+            if model is not None and sensing[i]:
+                _measure_row(i, obs, vehicle, derived, bias, drift, keys[i], np.uint64(steps[i] + 1), noise)
             if code[i] == _NON_FINITE:
                 _finite_row(i, obs)
                 r = 0.0
@@ -553,30 +605,42 @@ def _vehicles(lo, hi, fleet, io, action):
 
 
 @_compiled
-def _run(fleet, io, action):
+def _run(fleet, io, action, model):
     named, out = Fleet(*fleet), StepIO(*io)
-    _vehicles(0, named.state.shape[0], named, out, action)
+    _vehicles(0, named.state.shape[0], named, out, action, model)
 
 
 @_compiled_parallel
-def _run_threads(chunks, fleet, io, action):
+def _run_threads(chunks, fleet, io, action, model):
     named, out = Fleet(*fleet), StepIO(*io)
     n = named.state.shape[0]
     for c in numba.prange(chunks):
-        _vehicles(c * n // chunks, (c + 1) * n // chunks, named, out, action)
+        _vehicles(c * n // chunks, (c + 1) * n // chunks, named, out, action, model)
 
 
-def step(fleet: Fleet, io: StepIO, action: np.ndarray, chunks: int = 1) -> None:
+def step(fleet: Fleet, io: StepIO, action: np.ndarray, chunks: int = 1, paper_only: bool = False) -> None:
     """One env step of N vehicles under ``action`` (N, 4) float64, finite (checked by the caller), in place.
 
     ``io.wind`` (N, 3): one control period (``frame_skip`` 1). ``io.wind`` (F, N, 3): F periods under
     the held action, each vehicle until its episode ends. ``fleet.steps`` advances by the periods
     flown. ``chunks`` > 1: the vehicles in that many blocks on numba's threads (the same results).
+    ``paper_only``: every vehicle is the paper's model (:func:`paper_only`): numba compiles a kernel
+    without the full model and the sensor stage, a third of the whole to compile on a cold cache.
     """
+    model = None if paper_only else 0
     if chunks > 1:
-        _run_threads(chunks, tuple(fleet), tuple(io), action)
+        _run_threads(chunks, tuple(fleet), tuple(io), action, model)
     else:
-        _run(tuple(fleet), tuple(io), action)
+        _run(tuple(fleet), tuple(io), action, model)
+
+
+def paper_only(descriptions: np.ndarray) -> bool:
+    """Whether every description row (N, F) is the paper's model: ``+`` layout, no ground effect, rotor or
+    frame aerodynamics, trim or sensor model (motor lag and delay are in the paper kernel too)."""
+    d = np.asarray(descriptions)
+    off = [P.layout, P.ground_effect, P.rotor_inertia, P.k_h, P.k_d, P.k_z, P.k_flap, P.frame_drag_xy, P.frame_drag_z,
+           *range(P.trim_force_x, P.trim_torque_z + 1), *range(P.noise_position, P.noise_bias_rate + 1)]
+    return bool(np.all(d[:, off] == 0.0))
 
 
 PARALLEL_MIN_ENVS = 1024
@@ -597,32 +661,27 @@ def parallel_chunks(num_envs: int, num_threads: int | None) -> int:
 
 
 # ---- observation and integration alone -----------------------------------------------------------------
-@_compiled
-def _observe(fleet, obs):
-    named = Fleet(*fleet)
-    state, target = named.state, named.target
-    for i in range(state.shape[0]):
-        _observe_row(i, state, target, obs)
-
-
 def observe(fleet: Fleet, obs: np.ndarray) -> None:
-    """Fill ``obs`` (N, 12) float32 with the true observation of every vehicle, clipped."""
-    _observe(tuple(fleet), obs)
+    """Fill ``obs`` (N, 12) float32 with the true observation of every vehicle, clipped (the compiled
+    entry of :func:`observe_measured` without the sensor stage: the paper fleet's, compiled once)."""
+    _observe_measured(np.arange(len(fleet.state)), tuple(fleet), obs, None)
 
 
 @_compiled
-def _observe_measured(index, fleet, obs):
+def _observe_measured(index, fleet, obs, model):
     named = Fleet(*fleet)
     noise = np.empty(12)
     for i in index:
         _observe_row(i, named.state, named.target, obs)
-        if named.sensing[i]:
-            _measure_row(i, obs, named.vehicle, named.bias, named.drift, named.keys[i], np.uint64(0), noise, 0.0)
+        if model is not None and named.sensing[i]:
+            _measure_row(i, obs, named.vehicle, named.derived, named.bias, named.drift, named.keys[i], np.uint64(0),
+                         noise)
 
 
-def observe_measured(index: np.ndarray, fleet: Fleet, obs: np.ndarray) -> None:
-    """Rows ``index`` of ``obs``: the observation at an episode start (noise counter 0), as measured."""
-    _observe_measured(index, tuple(fleet), obs)
+def observe_measured(index: np.ndarray, fleet: Fleet, obs: np.ndarray, paper_only: bool = False) -> None:
+    """Rows ``index`` of ``obs``: the observation at an episode start (noise counter 0), as measured
+    (``paper_only``: no vehicle has a sensor model, see :func:`step`)."""
+    _observe_measured(index, tuple(fleet), obs, None if paper_only else 0)
 
 
 @_compiled
@@ -632,12 +691,47 @@ def _integrate(fleet, wind, dt, substeps):
     h = dt / substeps
     work = _work()
     for i in range(named.state.shape[0]):
-        impact[i] = _integrate_row(i, named.state, named.command, named.motor, wind, named.vehicle, h, substeps, work)
+        impact[i] = _integrate_row(i, named.state, named.command, named.motor, wind, named.vehicle, named.derived, h,
+                                   substeps, work, 0)
     return impact
 
 
 def integrate(fleet: Fleet, wind: np.ndarray, dt: float, substeps: int) -> np.ndarray:
     """Advance ``fleet.state`` and the rotor speeds ``fleet.motor`` in place by ``dt`` under the held
     ``fleet.command`` and ``wind`` (N, 3) (the integrate stage alone; with ``motor_tau`` = 0 the
-    rotors run at the command). Returns each vehicle's largest ground-impact speed, m/s (0 if none)."""
+    rotors run at the command). ``fleet.derived`` is refilled for this ``dt`` first. Returns each
+    vehicle's largest ground-impact speed, m/s (0 if none)."""
+    derive(fleet, np.arange(len(fleet.state)), dt, substeps)
     return _integrate(tuple(fleet), wind, dt, substeps)
+
+
+@_compiled
+def _derive(vehicle, rows, h, dt, derived):
+    for i in rows:
+        row = vehicle[i]
+        up, down = _lag_coefficients(row[P.motor_tau], h), _lag_coefficients(row[P.motor_tau_down], h)
+        for j in range(10):
+            derived[i, D.LAG_UP + j] = up[j]
+            derived[i, D.LAG_DOWN + j] = down[j]
+        for g in range(4):
+            tau, std = row[P.noise_tau_position + g], row[P.noise_position + g]
+            a, spread = 0.0, std
+            if tau > 0.0:
+                a = np.exp(-dt / tau)
+                spread = np.sqrt(-np.expm1(-2.0 * dt / tau)) * std
+            derived[i, D.MARKOV_A + g] = a
+            derived[i, D.MARKOV_SPREAD + g] = spread
+
+
+def needs_derived(descriptions: np.ndarray) -> bool:
+    """Whether any description row (N, F) has a motor lag, a rotor inertia or a correlated sensor group
+    (else ``Fleet.derived`` is never read and need not be filled)."""
+    d = np.asarray(descriptions)
+    cols = [P.motor_tau, P.motor_tau_down, P.rotor_inertia, *range(P.noise_tau_position, P.noise_tau_rate + 1)]
+    return bool(np.any(d[:, cols] != 0.0))
+
+
+def derive(fleet: Fleet, rows: np.ndarray, dt: float, substeps: int) -> None:
+    """Fill rows ``rows`` of ``fleet.derived`` from their vehicles' descriptions for the control period
+    ``dt`` and ``substeps`` sub-steps (what a reset or a new vehicle needs before the next step)."""
+    _derive(fleet.vehicle, np.asarray(rows, dtype=np.int64), dt / substeps, dt, fleet.derived)

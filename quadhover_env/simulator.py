@@ -29,7 +29,7 @@ from .validation import check_int
 from .vehicle import DESCRIPTION_KEYS, N_SENSOR, P, Vehicle
 from .wind import NoWind
 
-__all__ = ["HoverSimulator", "check_action", "per_copy_scenarios"]
+__all__ = ["HoverSimulator", "check_action", "per_copy_scenarios", "thrust_to_weight"]
 
 
 def per_copy_scenarios(scenario, num_envs: int) -> tuple[Scenario, ...]:
@@ -123,6 +123,7 @@ class HoverSimulator:
         self.bias = np.zeros((n, N_OBS))
         self.keys = np.zeros(n, dtype=np.uint64)
         self.drift = np.zeros((n, N_OBS))
+        self._derived = np.zeros((n, int(kernel.D.END)))  # the kernel's per-vehicle constants (kernel.derive)
         """(N, 12) the time-correlated part of each copy's sensor noise (Gauss-Markov state; 0 for white groups)."""
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
         self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (only with an action_rate weight)
@@ -175,7 +176,12 @@ class HoverSimulator:
         self.fleet = kernel.Fleet(
             vehicle=self.description, hover_action=self.hover_action, sensing=self.sensing, target=self.target,
             state=self.state, motor=self.rotor_speeds, line=self.line, command=self.command, steps=self.steps,
-            bias=self.bias, keys=self.keys, drift=self.drift, last=self._last_action)
+            bias=self.bias, keys=self.keys, drift=self.drift, derived=self._derived, last=self._last_action)
+        self._derives = self.randomize is not None or kernel.needs_derived(self._base_description)
+        if self._derives:
+            kernel.derive(self.fleet, np.arange(n), self.dt, self.substeps)
+        self.paper_only = self.randomize is None and kernel.paper_only(self._base_description)
+        """Whether every copy flies the paper's model (the kernel is then compiled without the others)."""
         """The kernel's view of the arrays above (the same arrays, updated in place)."""
         winds = self.wind if self._frame_winds is None else self._frame_winds  # (N, 3), or (F, N, 3) periods
         self._io = kernel.StepIO(
@@ -222,17 +228,26 @@ class HoverSimulator:
     def vehicle_info(self, i: int | None = None, rows=None):
         """``info["vehicle"]``: {name: float} for copy ``i``, or {name: (N,) array} for all copies.
 
-        With ``rows`` (indices), only those copies' entries are filled (the rest are 0): what an
-        autoreset step reports, under its ``_vehicle`` mask, at a cost that grows with the resets only.
+        The description's columns (:data:`~quadhover_env.vehicle.DESCRIPTION_KEYS`) and the derived
+        ``thrust_to_weight`` (4 b omega_max^2 / m g). With ``rows`` (indices), only those copies' entries
+        are filled (the rest are 0): what an autoreset step reports, under its ``_vehicle`` mask, at a
+        cost that grows with the resets only.
         """
         if i is not None:
-            return {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+            one = {k: float(self.description[i, j]) for j, k in enumerate(self.description_keys)}
+            one["thrust_to_weight"] = float(thrust_to_weight(self.description[i]))
+            return one
         if rows is None:
             columns = self.description.T.copy()
         else:
             columns = np.zeros((len(self.description_keys), self.num_envs))
             columns[:, rows] = self.description[rows].T
-        return dict(zip(self.description_keys, columns))
+        out: dict[str, np.ndarray] = dict(zip(self.description_keys, columns))
+        ratio = np.zeros(self.num_envs)
+        ratio[slice(None) if rows is None else rows] = thrust_to_weight(self.description if rows is None
+                                                                        else self.description[rows])
+        out["thrust_to_weight"] = ratio
+        return out
 
     def reset(self, index: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Start new episodes for the vehicles in ``index``; vehicle index[j] draws only from rngs[j]."""
@@ -252,6 +267,8 @@ class HoverSimulator:
             u = np.array([rng.random(len(self.randomize.ranges)) for rng in rngs]).reshape(len(index), -1)
             self.description[index] = self.randomize.draw(self._base_description[index], u, self._floating_limit[index])
             self._pack(index)
+            if self._derives:
+                kernel.derive(self.fleet, index, self.dt, self.substeps)
         for sensed in np.flatnonzero(self.sensing[index]):
             i, rng = int(index[sensed]), rngs[int(sensed)]
             self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)
@@ -266,7 +283,7 @@ class HoverSimulator:
         self._last_action[index] = initial[:, None]
         self.steps[index] = 0
         self.wind[index] = 0.0
-        kernel.observe_measured(index, self.fleet, self.obs)
+        kernel.observe_measured(index, self.fleet, self.obs, self.paper_only)
 
     def step(self, action: np.ndarray) -> None:
         """Advance every vehicle by ``frame_skip`` control periods under ``action`` (held), or until its
@@ -278,7 +295,7 @@ class HoverSimulator:
             else:
                 for rows, process in self._blowing:
                     self.wind[rows] = process.velocity(self.steps[rows] * self.dt)
-            kernel.step(self.fleet, self._io, action, self.chunks)  # advances steps
+            kernel.step(self.fleet, self._io, action, self.chunks, self.paper_only)  # advances steps
         else:
             self._step_frames(action)
         if self.action_history:
@@ -297,7 +314,14 @@ class HoverSimulator:
             else:
                 for rows, process in self._blowing:
                     winds[j, rows] = process.velocity(t[rows])
-        kernel.step(self.fleet, self._io, action, self.chunks)
+        kernel.step(self.fleet, self._io, action, self.chunks, self.paper_only)
+
+
+def thrust_to_weight(description: np.ndarray) -> np.ndarray:
+    """Maximum thrust over weight, 4 b omega_max^2 / (m g), of description rows (..., F)."""
+    d = np.asarray(description)
+    with np.errstate(over="ignore", invalid="ignore"):  # a vehicle whose numbers overflow reports inf or NaN
+        return 4.0 * d[..., P.b] * d[..., P.omega_max] ** 2 / (d[..., P.m] * d[..., P.g])
 
 
 def check_action(action, num_envs: int | None) -> np.ndarray:

@@ -198,7 +198,7 @@ class Vehicle:
             raise ValueError(f"Vehicle.min_thrust_to_weight must be a number >= 1, got {floor!r}")
         object.__setattr__(self, "min_thrust_to_weight", float(floor))
         tw = self.params.thrust_to_weight
-        if tw < floor:
+        if tw < floor * (1.0 - 1e-12):  # a ratio set to the floor exactly may come back a rounding below it
             raise ValueError(
                 f"Vehicle: thrust-to-weight {tw:.3f} is below min_thrust_to_weight {floor:g} (max thrust "
                 f"{4 * self.params.b * self.params.max_omega ** 2:.4g} N for a weight of {self.params.weight:.4g} N): "
@@ -284,38 +284,38 @@ class P(IntEnum):
     drag_z = 9
     motor_tau = 10
     rotor_radius = 11
-    motor_tau_down = 12
-    layout = 13
-    omega_max = 14
-    delay_steps = 15
-    ground_effect = 16
-    trim_force_x = 17
-    trim_force_y = 18
-    trim_force_z = 19
-    trim_torque_x = 20
-    trim_torque_y = 21
-    trim_torque_z = 22
-    noise_position = 23
-    noise_angle = 24
-    noise_velocity = 25
-    noise_rate = 26
-    noise_bias_position = 27
-    noise_bias_angle = 28
-    noise_bias_velocity = 29
-    noise_bias_rate = 30
-    noise_tau_position = 31
-    noise_tau_angle = 32
-    noise_tau_velocity = 33
-    noise_tau_rate = 34
-    k_d = 35
-    k_z = 36
-    k_flap = 37
-    hub_height = 38
-    frame_drag_xy = 39
-    frame_drag_z = 40
-    k_h = 41
-    min_thrust_to_weight = 42
-
+    rotor_inertia = 12
+    motor_tau_down = 13
+    layout = 14
+    omega_max = 15
+    delay_steps = 16
+    ground_effect = 17
+    trim_force_x = 18
+    trim_force_y = 19
+    trim_force_z = 20
+    trim_torque_x = 21
+    trim_torque_y = 22
+    trim_torque_z = 23
+    noise_position = 24
+    noise_angle = 25
+    noise_velocity = 26
+    noise_rate = 27
+    noise_bias_position = 28
+    noise_bias_angle = 29
+    noise_bias_velocity = 30
+    noise_bias_rate = 31
+    noise_tau_position = 32
+    noise_tau_angle = 33
+    noise_tau_velocity = 34
+    noise_tau_rate = 35
+    k_d = 36
+    k_z = 37
+    k_flap = 38
+    hub_height = 39
+    frame_drag_xy = 40
+    frame_drag_z = 41
+    k_h = 42
+    min_thrust_to_weight = 43
 
 assert tuple(P.__members__) == DESCRIPTION_KEYS, "P must name the columns of Vehicle.describe(), in order"
 
