@@ -17,7 +17,9 @@ observation is exactly the state error (position minus target, wrapped yaw), so 
 Motor lag. A vehicle whose motors lag (``motor_tau`` > 0) gets a gain designed on the model with the
 lag in it: three more states, the roll, pitch and yaw commands the rotors carry
 (:mod:`baselines.motor_lag`: m' = (v - m) / tau in the mixer's command coordinates v, tau the mean of
-the spin-up and spin-down constants), weighted 0 in Q. The controller runs the same model on the
+the spin-up and spin-down constants), weighted 0 in Q, and the body's reaction to the rotors' spin-up
+(``rotor_inertia``: tau_z = J_r sum s_i w_i', which only a yaw command changes). The controller runs the same
+model on the
 speeds it commanded as its estimate of m, and the law is ``omega = omega_hover - K [obs, m]`` (K
 4 x 15). The collective is designed as an instant input: whether its motors start at rest or at hover
 is unknown to the controller (:mod:`baselines.motor_lag`). Without this, the gain of the 12-state model
@@ -30,7 +32,8 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 from scipy.signal import cont2discrete
 
-from quadhover_env.dynamics import air_drag, rigid_body_rates, rotor_arms, state_derivative, thrust_wrench
+from quadhover_env.dynamics import (air_drag, mixer_matrix, rigid_body_rates, rotor_arms, state_derivative,
+                                    thrust_wrench)
 from quadhover_env.params import QuadParams
 from quadhover_env.scenarios import DT
 from quadhover_env.spaces import action_to_omega, omega_to_action
@@ -127,6 +130,12 @@ def with_motor_lag(a: np.ndarray, b: np.ndarray, params: QuadParams) -> tuple[np
     b_lag = np.zeros((n + k, N_ROTORS))
     b_lag[:n, 0] = bv[:, 0]
     b_lag[n:, 1:] = rate * np.eye(k)
+    # rotor inertia: the body reacts to the rotors' spin-up, tau_z = J_r sum_i s_i w_i' (s_i the yaw row's signs);
+    # of the differential commands only yaw changes the net spin (s . P = (0, 0, 4) on either layout)
+    spin = np.sign(mixer_matrix(params)[3]) @ allocation(params)[:, 1:]
+    reaction = params.rotor_inertia * rate * spin / params.Iz
+    a_lag[S.R, n:] -= reaction
+    b_lag[S.R, 1:] += reaction
     return a_lag, b_lag
 
 

@@ -193,6 +193,20 @@ def test_the_lqr_of_a_lagging_vehicle_is_designed_with_the_lag_and_is_stable_wit
     assert lqr_gain(PARAMS).shape == (4, 12)  # no lag: the 12-state design, unchanged
 
 
+def test_the_lagged_model_has_the_rotors_spin_up_reaction_in_yaw_only():
+    """tau_z = J_r sum_i s_i w_i' with w' = P m', m' = (v - m) / tau: a yaw command of 1 rad/s moves r' by
+    4 J_r / (tau Iz) at once; roll and pitch commands leave the net spin (and r) alone."""
+    from baselines.motor_lag import design_tau
+
+    params = CRAZYFLIE.params
+    a_lag, b_lag = with_motor_lag(*linearize(params), params)
+    reaction = 4 * params.rotor_inertia / (design_tau(params) * params.Iz)
+    assert b_lag[S.R, 3] == pytest.approx(reaction, rel=1e-12)
+    np.testing.assert_allclose(b_lag[S.R, 1:3], 0.0, atol=1e-12 * reaction)
+    plain, _ = with_motor_lag(*linearize(params), dataclasses.replace(params, rotor_inertia=0.0))
+    assert a_lag[S.R, 14] - plain[S.R, 14] == pytest.approx(-reaction, rel=1e-9)
+
+
 def test_the_pid_asks_the_env_for_the_torque_its_pd_wants_on_the_x_layout():
     params = dataclasses.replace(CRAZYFLIE.params, motor_tau=0.0, motor_tau_down=None)  # no lag compensation
     pid = PIDHoverPolicy(params)

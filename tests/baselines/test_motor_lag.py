@@ -66,7 +66,8 @@ def test_motors_as_fast_as_the_target_are_left_alone():
     wanted = np.array([[40.0, 15.0, -8.0]])
     np.testing.assert_array_equal(motor_lag.lead(wanted, np.zeros((1, 3)), fast, 0.02), wanted)
     assert not motor_lag.has_lag(QuadParams()) and motor_lag.has_lag(CRAZYFLIE.params)
-    assert motor_lag.design_tau(CRAZYFLIE.params) == pytest.approx(0.5 * (0.136 + 0.108))
+    p = CRAZYFLIE.params  # spin-up 136 ms, spin-down 108 ms: the linear model takes their mean
+    assert motor_lag.design_tau(p) == pytest.approx(0.122, abs=1e-3) and p.spin_down_tau < p.motor_tau
 
 
 def test_the_estimate_starts_at_equal_rotors_and_restarts_with_an_episode():
