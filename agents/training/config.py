@@ -179,7 +179,7 @@ class TrainConfig:
     n_envs: int = 20
     """Parallel envs, all stepped by one kernel call (a mix of scenarios); 20 = 4 per scenario for 'all'."""
     vehicle: str = "ideal"
-    """Vehicle flown in training: a name of quadhover_env.VEHICLES (ideal: the paper's; realistic)."""
+    """Vehicle flown in training: a name of quadhover_env.VEHICLES (ideal: the paper's; realistic; crazyflie)."""
     randomize: str = "none"
     """Domain randomisation: none, a name (realistic, wide) or a JSON file {field: [low, high] |
     {"relative": [lo, hi]}}; every training episode draws its own vehicle."""
