@@ -1,10 +1,11 @@
 """``quadhover robustness``: every policy on the same seeded episodes under a grid of perturbations.
 
 For each scenario, policy and perturbation (:mod:`agents.experiments.perturbations`, default
-:data:`~agents.experiments.perturbations.DEFAULT_GRID`) the same ``--episodes`` seeds are flown; the policies are
-never told the perturbation (they are built for the nominal vehicle). All perturbations that change
-only the vehicle fly in one batch (one vector env whose copies carry different vehicles, one kernel
-call per step); a wind change is one more batch.
+:data:`~agents.experiments.perturbations.DEFAULT_GRID`, less the rows the base vehicle cannot fly or that change
+nothing on it: :func:`~agents.experiments.perturbations.default_grid`, listed in robustness.md) the same
+``--episodes`` seeds are flown; the policies are never told the perturbation (each is built once, from the base
+vehicle's QuadParams). All perturbations that change only the vehicle fly in one batch (one vector env whose
+copies carry different vehicles, one kernel call per step); a wind change is one more batch.
 
 Writes to ``--out``:
 
@@ -42,7 +43,8 @@ from agents.training.stats import format_estimate as fmt, stratified_iqm_ci
 from agents.training.validation import (OUT, SEED_MAX, Rule, check_config, check_scenario, flag, integer, names_tuple,
                                         raises, register_rules)
 
-from .perturbations import DEFAULT_GRID, Perturbation, check_perturbation, parse_perturbation
+from .perturbations import (DEFAULT_GRID, Perturbation, base_magnitude, check_perturbation, default_grid,
+                            parse_perturbation)
 
 DEFAULT_POLICIES = ("pretrained", "pretrained-robust", "fuzzy", "fuzzy-tuned", "fuzzy-cascade", "pid", "lqr")
 ROBUSTNESS_SCENARIOS = ("hover", "gust", "tilted", "turbulence")
@@ -60,10 +62,15 @@ class RobustnessConfig:
     scenarios: tuple[str, ...] = ROBUSTNESS_SCENARIOS
     """Scenarios to run."""
     grid: tuple[str, ...] = DEFAULT_GRID
-    """Perturbations (agents/experiments/perturbations.py): nominal, FIELD*F, FIELD=V, noise*F, updraft*F,
-    dryden=I, vehicle=NAME, joined by + to combine."""
+    """Perturbations (agents/experiments/perturbations.py), joined by + to combine: nominal; FIELD*F or FIELD=V
+    of a vehicle number (m, inertia, b, k, d, drags, motor_tau, motor_tau_down, rotor_radius, k_d, k_flap, ...);
+    thrust_to_weight=R or *F (via omega_max); trim_roll=F, trim_pitch=F (a constant torque, F x the vehicle's
+    maximum torque about that axis); ground_effect=on|off; delay_steps=N; noise*F (the realistic sensor noise x
+    F); noise_tau=T (that noise correlated over T s); updraft*F; dryden=I; vehicle=NAME. The default grid
+    leaves out (and lists) the rows the base vehicle cannot fly or that change nothing on it."""
     vehicle: str = "ideal"
-    """Base vehicle the perturbations are applied to (ideal or realistic)."""
+    """Base vehicle the perturbations are applied to and the policies are built for (ideal, realistic or
+    crazyflie)."""
     episodes: int = 20
     """Episodes per scenario and perturbation; episode i is seeded seed + i for every policy."""
     seed: int = 0
@@ -102,6 +109,14 @@ ROBUSTNESS_RULES: dict[str, Rule] = {
 register_rules(RobustnessConfig, ROBUSTNESS_RULES)
 
 
+def _grid_specs(cfg: RobustnessConfig) -> tuple[tuple[str, ...], tuple[tuple[str, str], ...]]:
+    """The specs to fly and the (spec, why) of the default grid's rows left out on the base vehicle (none for
+    a ``--grid`` of one's own: a row it cannot fly is an error)."""
+    if tuple(cfg.grid) != DEFAULT_GRID:
+        return tuple(cfg.grid), ()
+    return default_grid(get_vehicle(cfg.vehicle), cfg.vehicle, [SCENARIOS[s] for s in cfg.scenarios])
+
+
 def _validate(cfg: RobustnessConfig) -> tuple[list[Perturbation], list[str]]:
     for scen in cfg.scenarios:
         if scen not in SCENARIOS:
@@ -117,6 +132,7 @@ def _validate(cfg: RobustnessConfig) -> tuple[list[Perturbation], list[str]]:
         raise UserError(str(e)) from None
     if not grid:
         raise UserError("--grid is empty; give at least one perturbation (e.g. nominal)")
+    grid = [parse_perturbation(s) for s in _grid_specs(cfg)[0]]  # the default grid: the rows the base vehicle flies
     if len({p.spec for p in grid}) != len(grid):
         raise UserError("--grid lists a perturbation twice")
     base = get_vehicle(cfg.vehicle)
@@ -148,7 +164,7 @@ def run_grid(cfg: RobustnessConfig, write_rows=None) -> tuple[dict, list[dict], 
     grid, scenarios = _validate(cfg)
     seeds = seeds_for(cfg.episodes, cfg.seed)
     base = get_vehicle(cfg.vehicle)
-    policies = {name: make_policy(name) for name in cfg.policies}
+    policies = {name: make_policy(name, base.params) for name in cfg.policies}  # for the nominal vehicle
     results: dict = {}
     rows: list[dict] = []
     emit = write_rows if write_rows is not None else rows.extend
@@ -210,6 +226,10 @@ def summarize(results: dict, cfg: RobustnessConfig, grid: list[Perturbation]) ->
     return out
 
 
+def _rows(n: int) -> str:
+    return f"{n} row" if n == 1 else f"{n} rows"
+
+
 def markdown(summary: dict, cfg: RobustnessConfig) -> str:
     units = {m.key: m.unit for m in METRICS}
     descr = {m.key: m.description for m in METRICS}
@@ -218,6 +238,10 @@ def markdown(summary: dict, cfg: RobustnessConfig) -> str:
              "the same for every policy and perturbation)", "",
              "Crashes count episodes; other cells are IQM [95 % percentile-bootstrap CI] over the episodes "
              "(crashed episodes scored on the samples they have). The policies are never told the perturbation.", ""]
+    left_out = _grid_specs(cfg)[1]
+    if left_out:
+        lines += [f"The default grid less {_rows(len(left_out))} the `{cfg.vehicle}` vehicle does not fly:", "",
+                  *(f"* `{spec}`: {why}" for spec, why in left_out), ""]
     for scen, tables in summary.items():
         lines += [f"## {scen}", ""]
         for key, table in tables.items():
@@ -239,9 +263,32 @@ def markdown(summary: dict, cfg: RobustnessConfig) -> str:
     return "\n".join(lines)
 
 
+_AXIS_LABELS = {
+    ("motor_tau", "="): "motor time constant (s)",
+    ("motor_tau_down", "="): "motor spin-down time constant (s)",
+    ("delay_steps", "="): "delay (steps of 10 ms)",
+    ("thrust_to_weight", "="): "thrust-to-weight ratio",
+    ("trim_roll", "="): "roll trim torque (x max roll torque)",
+    ("trim_pitch", "="): "pitch trim torque (x max pitch torque)",
+    ("ground_effect", "="): "ground effect (0 off, 1 on)",
+    ("noise", "*"): "sensor noise (x realistic preset)",
+    ("noise_tau", "="): "sensor noise correlation time (s)",
+    ("updraft", "*"): "step gust speed (x the scenario's)",
+    ("dryden", "="): "Dryden W20 (x moderate)",
+}
+"""x-axis labels of the degradation plots, by (family, op); others read "FIELD (x nominal)" or "FIELD (value)"."""
+
+
+def _axis_label(family: str, op: str | None) -> str:
+    if op is None:  # factors and values mixed on one axis
+        return f"{family} (factor or value)"
+    return _AXIS_LABELS.get((family, op)) or f"{family} ({'x nominal' if op == '*' else 'value'})"
+
+
 def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbation], out: Path) -> list[Path]:
     """One PNG per perturbation family: IAE (IQM) vs magnitude per scenario, a line per policy; crashes marked."""
     plt = pyplot()
+    base = get_vehicle(cfg.vehicle)
     nominal = next((p for p in grid if p.family == "nominal"), None)
     families: dict[str, list[Perturbation]] = defaultdict(list)
     for p in grid:
@@ -252,11 +299,15 @@ def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbat
         scens = [s for s in cfg.scenarios if any(p.spec in summary[s].get("iae", {}) for p in perts)]
         if not scens:
             continue
+        ops = {p.changes[0].op for p in perts}
+        op = ops.pop() if len(ops) == 1 else None
+        at_nominal = base_magnitude(family, op, base) if op else None  # the nominal row's x (None: not on the axis)
+        label = _axis_label(family, op)
         fig, axes = plt.subplots(1, len(scens), figsize=(4.2 * len(scens), 3.6), squeeze=False)
         for ax, scen in zip(axes[0], scens):
             iae, crashed = summary[scen].get("iae", {}), summary[scen]["crashed"]
-            at_nominal = 0.0 if family in ("motor_tau", "delay_steps", "noise") else 1.0  # no lag, delay, noise
-            points = ([(at_nominal, nominal)] if nominal else []) + [(p.magnitude, p) for p in perts]
+            points = ([(at_nominal, nominal)] if nominal and at_nominal is not None else []) + \
+                [(p.magnitude, p) for p in perts]
             points = sorted(((m, p) for m, p in points if p.spec in iae), key=lambda mp: mp[0])
             for pol in cfg.policies:
                 xs = [m for m, _ in points]
@@ -269,9 +320,7 @@ def degradation_plots(summary: dict, cfg: RobustnessConfig, grid: list[Perturbat
                         ax.annotate(f"{k:.0f}", (m, y), textcoords="offset points", xytext=(4, 4), fontsize=7,
                                     color=line.get_color())
             ax.set_title(scen)
-            ax.set_xlabel({"motor_tau": "motor time constant (s)", "delay_steps": "delay (steps of 10 ms)",
-                           "noise": "sensor noise (x realistic preset)",
-                           "dryden": "Dryden W20 (x moderate)"}.get(family, f"{family} (x nominal)"))
+            ax.set_xlabel(label)
             ax.set_ylabel("altitude IAE, IQM (m s)")
             ax.set_yscale("log")
             ax.grid(alpha=0.3)
@@ -308,6 +357,10 @@ def _run(cfg: RobustnessConfig) -> dict:
     if cfg.plots:
         degradation_plots(summary, cfg, grid, out)
     print(table)
+    left_out = _grid_specs(cfg)[1]
+    if left_out:
+        print(f"robustness: the default grid less {_rows(len(left_out))} the {cfg.vehicle} vehicle does not fly "
+              f"({', '.join(spec for spec, _ in left_out)}; why: robustness.md)")
     print(f"robustness: {len(cfg.policies)} policies x {len(cfg.scenarios)} scenarios x {len(grid)} perturbations x "
           f"{cfg.episodes} episodes in {time.perf_counter() - start:.1f} s; wrote {out}/")
     return summary

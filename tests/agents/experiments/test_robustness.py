@@ -20,8 +20,8 @@ IDEAL = VEHICLES["ideal"]
 def test_default_grid_has_every_row_the_benchmark_documents():
     grid = [parse_perturbation(s) for s in DEFAULT_GRID]
     families = {p.family for p in grid}
-    assert {"nominal", "m", "inertia", "b", "motor_tau", "delay_steps", "noise", "updraft", "dryden",
-            "vehicle"} <= families
+    assert {"nominal", "m", "inertia", "b", "thrust_to_weight", "motor_tau", "motor_tau_down", "delay_steps",
+            "trim_roll", "ground_effect", "noise", "noise_tau", "updraft", "dryden", "vehicle"} <= families
     assert sorted(p.magnitude for p in grid if p.family == "m") == [0.8, 1.2, 1.5]
     assert sorted(p.magnitude for p in grid if p.family == "delay_steps") == [1, 3, 5]
 
@@ -57,7 +57,7 @@ def test_perturbations_change_the_vehicle_or_the_wind_as_specified():
     ("m*abc", "not a number"),
     ("m*-1", ">= 0"),
     ("delay_steps=1.5", "whole number"),
-    ("motor_tau*2", "takes a value"),
+    ("noise_tau*2", "takes a value"),
     ("noise=2", "takes a factor"),
     ("vehicle=shiny", "vehicle=NAME"),
     ("dryden=extreme", "dryden=light"),
@@ -137,6 +137,16 @@ def test_every_command_takes_vehicle(command, capsys):
     ("b*1e-300", "ideal", "perturbation 'b*1e-300': QuadParams: this vehicle cannot hover"),
     ("updraft*1e308", "ideal", "perturbation 'updraft*1e308': StepGust.speed must be a finite number"),
     ("delay_steps=1e308", "ideal", "delay_steps must be a whole number of steps <= 1000"),
+    ("thrust_to_weight=1.2", "ideal", "thrust_to_weight=1.2 asks for a thrust-to-weight of 1.2, below the ideal "
+                                      "vehicle's floor of 1.5 (Vehicle.min_thrust_to_weight)"),
+    ("m*1.2", "crazyflie", "m*1.2 gives a thrust-to-weight of 1.28, below the crazyflie vehicle's floor of 1.5"),
+    ("ground_effect=on", "crazyflie", "ground_effect=on changes nothing on the crazyflie vehicle (its ground effect "
+                                      "is on already); use ground_effect=off"),
+    ("trim_roll=1.5", "ideal", "trim_roll=F is a fraction of the vehicle's maximum roll torque, 0 <= F < 1"),
+    ("rotor_radius*2", "ideal", "its ground effect is off; add +ground_effect=on"),
+    ("m*1", "ideal", "perturbation 'm*1' changes nothing on the ideal vehicle"),
+    ("motor_tau_down*2", "ideal", "motor_tau_down*2 changes nothing on the ideal vehicle (motor_tau_down = 0); "
+                                  "use --vehicle realistic or an absolute value motor_tau_down=..."),
 ])
 def test_perturbations_that_cannot_be_flown_are_one_line_errors(spec, vehicle, message, capsys, tmp_path):
     out = tmp_path / "x"
@@ -155,9 +165,11 @@ def test_relative_aero_changes_apply_on_the_realistic_vehicle():
 
 
 _NUMBERS = ("0", "-1", "1e308", "-1e308", "1e-300", "nan", "inf", "-inf", "0.5", "1", "2", "3", "1e6", "0.0001",
-            "1e309", "abc", "")
+            "1e309", "abc", "", "on", "off", "0.99")
 _FIELDS = ("m", "Ix", "Iy", "Iz", "inertia", "b", "k", "d", "drag_xy", "drag_z", "k_d", "k_z", "k_flap",
-           "hub_height", "motor_tau", "delay_steps", "noise", "updraft", "dryden", "vehicle", "mass")
+           "hub_height", "frame_drag_xy", "frame_drag_z", "k_h", "motor_tau", "motor_tau_down", "rotor_radius",
+           "thrust_to_weight", "trim_roll", "trim_pitch", "ground_effect", "delay_steps", "noise", "noise_tau",
+           "updraft", "dryden", "vehicle", "mass")
 
 
 @pytest.mark.slow
@@ -174,7 +186,7 @@ def test_every_spec_runs_or_is_a_one_line_error(tmp_path_factory):
     counter = itertools.count()
 
     @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
-    @given(spec=spec, vehicle=st.sampled_from(("ideal", "realistic")))
+    @given(spec=spec, vehicle=st.sampled_from(("ideal", "realistic", "crazyflie")))
     def check(spec, vehicle):
         import contextlib
         import io
