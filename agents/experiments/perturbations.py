@@ -20,8 +20,8 @@ Its spec is one or more changes joined by ``+``, applied left to right:
 The vehicle numbers FIELD: ``m``, ``Ix``, ``Iy``, ``Iz``, ``inertia`` (all three), ``b``, ``k``, ``d``,
 ``drag_xy``, ``drag_z``, ``motor_tau`` (s; the spin-up constant where the vehicle has a spin-down one of its
 own), ``motor_tau_down`` (s; ``*F`` multiplies the spin-down constant in effect, which is ``motor_tau`` on a
-vehicle without one), ``rotor_radius``, ``k_d``, ``k_z``, ``k_flap``, ``hub_height``, ``frame_drag_xy``,
-``frame_drag_z``, ``k_h``.
+vehicle without one), ``rotor_radius``, ``rotor_inertia``, ``k_d``, ``k_z``, ``k_flap``, ``hub_height``,
+``frame_drag_xy``, ``frame_drag_z``, ``k_h``.
 
 Across vehicles of different sizes (the 4.34 kg ``ideal`` and the 32 g ``crazyflie``) the levels are relative
 where an absolute number would not carry over: ``*F`` factors, the thrust-to-weight ratio, and the trim torque
@@ -33,10 +33,10 @@ seconds, ``delay_steps`` in control steps, and the ``noise`` levels are the real
 
 A perturbation must change something its vehicle flies, or it is refused (ValueError naming the spec): a
 relative change of a number that is 0 on the vehicle (``k_d*2`` on the ideal vehicle), a number the vehicle
-does not use (``rotor_radius`` without ground effect, ``hub_height`` without rotor aerodynamics), a switch
-already in that position (``ground_effect=on`` on the Crazyflie), or a vehicle equal to the base one; so is one
-whose thrust-to-weight falls below the vehicle's floor (``Vehicle.min_thrust_to_weight``). The error says what
-to use instead.
+does not use (``rotor_radius`` without ground effect, ``hub_height`` without it or rotor aerodynamics), a
+switch already in that position (``ground_effect=on`` on the Crazyflie), or a vehicle equal to the base one;
+so is one whose thrust-to-weight falls below the vehicle's floor (``Vehicle.min_thrust_to_weight``). The error
+says what to use instead.
 
 ``family`` (the field changed) and ``magnitude`` (the factor or value) place a perturbation on the
 degradation plots. :data:`DEFAULT_GRID` is the benchmark's documented grid; :func:`default_grid` the part of it
@@ -56,7 +56,7 @@ from quadhover_env.params import QuadParams
 from quadhover_env.wind import DrydenTurbulence, StepGust, SumWind
 
 _PARAM_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau", "motor_tau_down",
-                 "rotor_radius")
+                 "rotor_radius", "rotor_inertia")
 _AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height", "frame_drag_xy", "frame_drag_z", "k_h")
 _SCALABLE = (*_PARAM_FIELDS, "inertia", *_AERO_FIELDS)
 _TRIM_AXES = {"trim_roll": 0, "trim_pitch": 1}
@@ -241,7 +241,7 @@ def _apply(owner, field: str, c: Change, name: str) -> float:
 
 def _check_floor(thrust_to_weight: float, v: Vehicle, c: Change, name: str) -> None:
     floor = v.min_thrust_to_weight
-    if thrust_to_weight < floor:
+    if thrust_to_weight < floor * (1.0 - 1e-12):  # the Vehicle's own test
         raise ValueError(f"{c} {'asks for' if c.field == 'thrust_to_weight' else 'gives'} a thrust-to-weight of "
                          f"{thrust_to_weight:.3g}, below the {name} vehicle's floor "
                          f"of {floor:g} (Vehicle.min_thrust_to_weight); "
@@ -261,10 +261,11 @@ def _check_used(v: Vehicle, changes: Iterable[Change], name: str) -> None:
         if c.field == "rotor_radius" and not v.ground_effect:
             raise ValueError(f"{c} changes nothing on the {name} vehicle: the rotor radius is the ground effect's "
                              "length scale, and its ground effect is off; add +ground_effect=on")
-        if c.field == "hub_height" and not (a.k_d or a.k_z or a.k_flap or a.k_h):
+        if c.field == "hub_height" and not (a.k_d or a.k_z or a.k_flap or a.k_h or v.ground_effect):
             raise ValueError(f"{c} changes nothing on the {name} vehicle: the hub height is the lever arm of rotor "
-                             "drag, flapping and translational lift, which it has none of (k_d = k_z = k_flap = "
-                             "k_h = 0); use --vehicle realistic or add +k_d=...")
+                             "drag, flapping and translational lift and the discs' height in the ground effect, "
+                             "which it has none of (k_d = k_z = k_flap = k_h = 0, ground effect off); use --vehicle "
+                             "realistic or add +k_d=...")
 
 
 def base_magnitude(field: str, op: str, base: Vehicle) -> float | None:

@@ -40,20 +40,25 @@ CF_MAX_ROLL = 2 * CRAZYFLIE.params.d / math.sqrt(2) * CRAZYFLIE.params.b * CRAZY
 @pytest.mark.parametrize("spec, name, expected", [
     ("thrust_to_weight=2", "ideal", {"omega_max": omega_max_for(2, IDEAL.params)}),
     ("thrust_to_weight=2", "crazyflie", {"omega_max": omega_max_for(2, CRAZYFLIE.params)}),
-    ("thrust_to_weight*0.5", "realistic", {"omega_max": IDEAL.params.max_omega * math.sqrt(0.5)}),
+    ("thrust_to_weight*0.5", "ideal", {"omega_max": IDEAL.params.max_omega * math.sqrt(0.5)}),
+    ("thrust_to_weight=1.5", "realistic", {"omega_max": omega_max_for(1.5, REALISTIC.params)}),
     ("motor_tau_down=0.1", "ideal", {"motor_tau_down": 0.1}),  # a lag on the way down only
-    ("motor_tau_down*2", "crazyflie", {"motor_tau_down": 0.216}),
-    ("motor_tau_down*2", "realistic", {"motor_tau_down": 0.1}),  # 2 x the spin-up constant it shared
-    ("motor_tau*2", "crazyflie", {"motor_tau": 0.272}),  # its own spin-down constant stays
+    ("motor_tau_down*2", "crazyflie", {"motor_tau_down": 2 * CRAZYFLIE.params.motor_tau_down}),
+    ("motor_tau_down*2", "realistic", {"motor_tau_down": 0.15}),
+    ("motor_tau*2", "crazyflie", {"motor_tau": 2 * CRAZYFLIE.params.motor_tau}),  # its own spin-down one stays
     ("trim_roll=0.05", "ideal", {"trim_torque_x": 0.05 * IDEAL_MAX_ROLL}),
     ("trim_roll=0.05", "crazyflie", {"trim_torque_x": 0.05 * CF_MAX_ROLL}),
     ("trim_pitch=0.1", "ideal", {"trim_torque_y": 0.1 * IDEAL_MAX_ROLL}),  # Ix, Iy aside, + is symmetric
     ("ground_effect=on", "ideal", {"ground_effect": 1.0}),
     ("ground_effect=off", "crazyflie", {"ground_effect": 0.0}),
-    ("noise_tau=0.5", "realistic", dict.fromkeys(_TAUS, 0.5)),
+    ("noise_tau=0.5", "realistic", {"noise_tau_velocity": 0.5, "noise_tau_rate": 0.5}),  # the others are 0.5
+    ("noise_tau=0", "realistic", {"noise_tau_position": 0.0, "noise_tau_angle": 0.0, "noise_tau_velocity": 0.0}),
+    ("noise_tau=2", "ideal", {**{k: v for k, v in REALISTIC.describe().items() if k.startswith("noise_") and v},
+                              **dict.fromkeys(_TAUS, 2.0)}),
     ("rotor_radius*2+ground_effect=on", "ideal", {"rotor_radius": 0.33, "ground_effect": 1.0}),
     ("frame_drag_xy=0.01", "ideal", {"frame_drag_xy": 0.01}),
     ("k_h=1e-5", "crazyflie", {"k_h": 1e-5}),
+    ("hub_height=0.01", "crazyflie", {"hub_height": 0.01}),  # the discs' height above the ground
 ])
 def test_each_spec_changes_exactly_its_field(spec, name, expected):
     got = changed(spec, name)
@@ -71,7 +76,7 @@ def test_changes_apply_left_to_right():
 
 def test_thrust_to_weight_is_the_ratio_asked_for_and_never_below_it():
     for name, base in VEHICLES.items():
-        for ratio in (1.5, 2.0, 3.3):
+        for ratio in (1.5, 2.5, 3.3):
             v = parse_perturbation(f"thrust_to_weight={ratio}").vehicle(base, name)
             assert ratio <= v.thrust_to_weight == pytest.approx(ratio, rel=1e-12)
             assert (v.params.m, v.params.b) == (base.params.m, base.params.b)
@@ -100,12 +105,13 @@ def test_the_trim_torque_is_a_fraction_of_the_vehicles_own_maximum():
     ("b*0.8", "crazyflie", "thrust-to-weight of 1.23"),
     ("ground_effect=on", "crazyflie", r"its ground effect is on already\); use ground_effect=off"),
     ("ground_effect=off", "ideal", r"its ground effect is off already\); use ground_effect=on"),
-    ("vehicle=realistic+ground_effect=off", "crazyflie", "nothing on the realistic vehicle"),
+    ("vehicle=realistic+ground_effect=on", "crazyflie", "nothing on the realistic vehicle"),
     ("rotor_radius=0.1", "ideal", "ground effect is off; add \\+ground_effect=on"),
-    ("hub_height=0.1", "crazyflie", "k_d = k_z = k_flap = k_h = 0"),
+    ("hub_height=0.1", "ideal", "k_d = k_z = k_flap = k_h = 0, ground effect off"),
     ("frame_drag_xy*2", "ideal", "frame_drag_xy = 0"),
     ("motor_tau*2", "ideal", "motor_tau = 0"),
-    ("noise_tau=0", "realistic", "changes nothing on the realistic vehicle"),
+    ("thrust_to_weight=2", "realistic", "changes nothing on the realistic vehicle"),
+    ("m*1.5", "realistic", "m\\*1.5 gives a thrust-to-weight of 1.33, below the realistic vehicle's floor"),
     ("motor_tau_down=0", "ideal", "changes nothing on the ideal vehicle"),  # 0 is what None means there
     ("trim_roll=0", "crazyflie", "changes nothing on the crazyflie vehicle"),
     ("vehicle=realistic", "realistic", "changes nothing on the realistic vehicle"),
@@ -137,13 +143,15 @@ def test_magnitudes_and_where_the_base_vehicle_sits_on_each_axis():
     assert parse_perturbation("ground_effect=off").magnitude == 0.0
     assert parse_perturbation("trim_roll=0.05").magnitude == 0.05
     assert parse_perturbation("thrust_to_weight=2").magnitude == 2.0
-    assert base_magnitude("motor_tau", "=", CRAZYFLIE) == 0.136
-    assert base_magnitude("motor_tau_down", "=", REALISTIC) == 0.05
+    assert base_magnitude("motor_tau", "=", CRAZYFLIE) == CRAZYFLIE.params.motor_tau
+    assert base_magnitude("motor_tau_down", "=", REALISTIC) == 0.075
+    assert base_magnitude("motor_tau_down", "=", IDEAL) == 0.0
     assert base_magnitude("thrust_to_weight", "=", IDEAL) == pytest.approx(IDEAL.thrust_to_weight)
     assert base_magnitude("ground_effect", "=", CRAZYFLIE) == 1.0
     assert base_magnitude("noise", "*", IDEAL) == 0.0 and base_magnitude("noise", "*", REALISTIC) == 1.0
     assert base_magnitude("noise_tau", "=", IDEAL) is None  # no noise: not a correlation time of 0
-    assert base_magnitude("noise_tau", "=", REALISTIC) == 0.0
+    assert base_magnitude("noise_tau", "=", REALISTIC) is None  # its groups' correlation times differ
+    assert base_magnitude("noise_tau", "=", parse_perturbation("noise_tau=0.3").vehicle(IDEAL)) == 0.3
     assert base_magnitude("m", "*", CRAZYFLIE) == 1.0 and base_magnitude("vehicle", "=", IDEAL) is None
 
 

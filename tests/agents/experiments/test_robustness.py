@@ -160,7 +160,8 @@ def test_perturbations_that_cannot_be_flown_are_one_line_errors(spec, vehicle, m
 def test_relative_aero_changes_apply_on_the_realistic_vehicle():
     realistic = VEHICLES["realistic"]
     assert parse_perturbation("k_d*2").vehicle(realistic, "realistic").aero.k_d == 2 * realistic.aero.k_d
-    assert parse_perturbation("vehicle=realistic+k_flap*2").vehicle(IDEAL).aero.k_flap == 2 * realistic.aero.k_flap
+    assert parse_perturbation("vehicle=realistic+hub_height*2").vehicle(IDEAL).aero.hub_height == \
+        2 * realistic.aero.hub_height
     assert parse_perturbation("k_d=0.001").vehicle(IDEAL).aero.k_d == 0.001  # an absolute value on the ideal one
 
 
