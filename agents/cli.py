@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 import typing
 from collections.abc import Callable, Sequence
@@ -130,6 +131,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+EVALUATING = ("evaluate", "compare", "robustness", "reproduce", "replay", "export")
+"""Commands that only run policies: torch gets one thread (set before torch is imported) unless
+OMP_NUM_THREADS says otherwise. The networks are tiny; on 2 cores torch's default of 2 threads made
+`quadhover robustness` 4x slower (456 s against 113 s for the default grid)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``quadhover``; returns (and, as a script, exits with) the exit code."""
     parser = build_parser()
@@ -138,6 +145,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if name is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    if name in EVALUATING and "torch" not in sys.modules:
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
     command = SUBCOMMANDS[name]
     try:
         base = command.base_config(args) if command.base_config else None
