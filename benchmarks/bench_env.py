@@ -197,43 +197,74 @@ VEHICLE_CONFIGS = (
 has none of the effects the realistic and crazyflie vehicles now fly, so it cannot be their reference)."""
 
 
+def trim_actions(sim, rows=None) -> np.ndarray:
+    """Each copy's trim command: the constant action whose rotor wrench is its weight and cancels its trim
+    torque (what a hovering policy holds on average; the hover speed on every rotor without a trim torque)."""
+    from quadhover_env.vehicle import P
+
+    d = sim.description if rows is None else sim.description[rows]
+    c = d[:, P.d] * np.where(d[:, P.layout] != 0, np.sqrt(0.5), 1.0)
+    b, k = d[:, P.b], d[:, P.k]
+    plus = d[:, P.layout] == 0
+    # rows of A (T, tau_x, tau_y, tau_z) = A w^2, as quadhover_env.dynamics.mixer_matrix
+    a = np.zeros((len(d), 4, 4))
+    a[:, 0] = b[:, None]
+    a[:, 1] = np.where(plus[:, None], [1.0, 0.0, -1.0, 0.0], [1.0, -1.0, -1.0, 1.0]) * (b * c)[:, None]
+    a[:, 2] = np.where(plus[:, None], [0.0, -1.0, 0.0, 1.0], [-1.0, -1.0, 1.0, 1.0]) * (b * c)[:, None]
+    a[:, 3] = np.array([1.0, -1.0, 1.0, -1.0]) * k[:, None]
+    wrench = np.stack([d[:, P.m] * d[:, P.g], -d[:, P.trim_torque_x], -d[:, P.trim_torque_y], -d[:, P.trim_torque_z]],
+                      axis=1)
+    omega = np.sqrt(np.maximum(np.linalg.solve(a, wrench[..., None])[..., 0], 0.0))
+    return np.clip(2.0 * omega / d[:, P.omega_max, None] - 1.0, -1.0, 1.0).astype(np.float32)
+
+
 def interleaved_rates(num_envs, seconds, scenario, configs, repeats=8):
     """Env-steps/s of each env of ``configs`` ((label, kwargs), ...), each the best of ``repeats`` windows
-    of ``seconds / (len(configs) repeats)``, the windows of the configurations alternating."""
+    of ``seconds / (len(configs) repeats)``, the windows of the configurations alternating, and each env's
+    resets per env-step. Every copy flies its trim command (:func:`trim_actions`, refreshed for the copies
+    that reset): the open-loop analogue of a hovering policy, so episodes end as they would under a good
+    policy, not because an untrimmed command tips a vehicle with a trim torque over."""
     envs = [_vector_env(num_envs, scenario, **kw) for _, kw in configs]
-    action = np.empty((num_envs, 4), dtype=np.float32)
-    for env in envs:  # compile / warm up
+    actions = [trim_actions(env.unwrapped.sim) for env in envs]
+    for env, action in zip(envs, actions):  # compile / warm up
         for _ in range(5):
-            np.copyto(action, env.unwrapped.sim.hover_action[:, None])
             env.step(action)
     best = [0.0] * len(envs)
+    resets = [0] * len(envs)
+    steps = [0] * len(envs)
     for _ in range(repeats):
         for k, env in enumerate(envs):
-            sim = env.unwrapped.sim
+            sim, action = env.unwrapped.sim, actions[k]
             n, start = 0, time.perf_counter()
             while time.perf_counter() - start < seconds / (len(envs) * repeats):
                 for _ in range(10):
-                    np.copyto(action, sim.hover_action[:, None])
-                    env.step(action)
+                    _, _, terminated, truncated, _ = env.step(action)
+                    ended = np.flatnonzero(terminated | truncated)
+                    if len(ended):  # NEXT_STEP autoreset: these copies start anew on the next step
+                        resets[k] += len(ended)
+                        action[ended] = trim_actions(sim, ended)
                 n += 10 * num_envs
+            steps[k] += n
             best[k] = max(best[k], n / (time.perf_counter() - start))
-    return best
+    return best, [r / s for r, s in zip(resets, steps)]
 
 
 def realism_table(seconds: float, rounds: int = 1) -> None:
     """The cost of realism: N = 4096, turbulence, every vehicle against the ideal one in the same run."""
     n = 4096
-    print(f"| N = {n}, turbulence | threads | frame skip | env-steps/s | vs ideal (same run, interleaved) |")
-    print("|---|---|---:|---:|---:|")
+    print(f"| N = {n}, turbulence | threads | frame skip | env-steps/s | vs ideal (same run, interleaved) | resets per "
+          "1000 env-steps |")
+    print("|---|---|---:|---:|---:|---:|")
     for threads, kw_threads in (("serial", dict(num_threads=1)), ("numba's", dict())):
         for skip in (1, 2):
             configs = [(label, {**kw, **kw_threads, "frame_skip": skip}) for label, kw in VEHICLE_CONFIGS]
             rates = [0.0] * len(configs)
             for _ in range(rounds):
-                rates = [max(a, b) for a, b in zip(rates, interleaved_rates(n, seconds * len(configs), "turbulence",
-                                                                             configs))]
-            for (label, _), rate in zip(configs, rates):
-                print(f"| {label} | {threads} | {skip} | {rate:,.0f} | **{rate / rates[0]:.2f}** |")
+                new, resets = interleaved_rates(n, seconds * len(configs), "turbulence", configs)
+                rates = [max(a, b) for a, b in zip(rates, new)]
+            for (label, _), rate, reset in zip(configs, rates, resets):
+                row = f"| {label} | {threads} | {skip} | {rate:,.0f} | **{rate / rates[0]:.2f}** |"
+                print(f"{row} {1000 * reset:.2f} |")
     print()
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ground_effect_gain", "translational_lift", "frame_drag"]
+__all__ = ["ground_effect_gain", "ground_effect_gains", "translational_lift", "frame_drag"]
 
 
 def ground_effect_gain(height, rotor_radius):
@@ -36,6 +36,19 @@ def ground_effect_gain(height, rotor_radius):
     z = np.maximum(height, 0.5 * rotor_radius)
     z16 = 16.0 * z * z
     return z16 / (z16 - rotor_radius * rotor_radius)
+
+
+def ground_effect_gains(h1, h2, h3, h4, rotor_radius):
+    """:func:`ground_effect_gain` of four rotors at once, with one division (z16_i / d_i from the product
+    of the four denominators d_i = 16 z_i^2 - R^2, each >= 3 R^2 > 0)."""
+    r2 = rotor_radius * rotor_radius
+    half = 0.5 * rotor_radius
+    z1, z2, z3, z4 = max(h1, half), max(h2, half), max(h3, half), max(h4, half)
+    n1, n2, n3, n4 = 16.0 * z1 * z1, 16.0 * z2 * z2, 16.0 * z3 * z3, 16.0 * z4 * z4
+    d1, d2, d3, d4 = n1 - r2, n2 - r2, n3 - r2, n4 - r2
+    d12, d34 = d1 * d2, d3 * d4
+    inv = 1.0 / (d12 * d34)
+    return n1 * d2 * d34 * inv, n2 * d1 * d34 * inv, n3 * d4 * d12 * inv, n4 * d3 * d12 * inv
 
 
 def translational_lift(k_h, hub_vx, hub_vy):

@@ -184,7 +184,7 @@ _body_airspeed = _jit(dynamics.body_airspeed)
 _rotate = _jit(dynamics.rotate)
 _rigid_body_rates = _jit(dynamics.rigid_body_rates_trig)
 _rotor_aero_body = _jit(dynamics.rotor_aero_body)
-_ground_effect_gain = _jit(aero.ground_effect_gain)
+_ground_effect_gains = _jit(aero.ground_effect_gains)
 _translational_lift = _jit(aero.translational_lift)
 _frame_drag = _jit(aero.frame_drag)
 _lag_coefficients = _jit(motor.lag_coefficients)
@@ -293,10 +293,10 @@ def _derivative_full(x, squares, speeds, accels, wind, row, arms, effects, out):
         radius = row[P.rotor_radius]
         r20, r21, r22 = rot[6], rot[7], rot[8]
         centre = -(x[S.Z] + r22 * rz)
-        f1 *= _ground_effect_gain(centre - (r20 * rx1 + r21 * ry1), radius)
-        f2 *= _ground_effect_gain(centre - (r20 * rx2 + r21 * ry2), radius)
-        f3 *= _ground_effect_gain(centre - (r20 * rx3 + r21 * ry3), radius)
-        f4 *= _ground_effect_gain(centre - (r20 * rx4 + r21 * ry4), radius)
+        g1, g2, g3, g4 = _ground_effect_gains(centre - (r20 * rx1 + r21 * ry1), centre - (r20 * rx2 + r21 * ry2),
+                                              centre - (r20 * rx3 + r21 * ry3), centre - (r20 * rx4 + r21 * ry4),
+                                              radius)
+        f1, f2, f3, f4 = f1 * g1, f2 * g2, f3 * g3, f4 * g4
     if lift:  # hub i's in-plane airspeed: v_body + omega x r_i
         kh = row[P.k_h]
         ux, uy = ub + q * rz, vb - p * rz
@@ -527,24 +527,19 @@ def _measure_row(i, obs, vehicle, derived, bias, drift, key, counter, noise):
     fill_ziggurat_normals(key, counter, noise)
     for g in range(4):  # O groups of 3 (position, angle, velocity, rate) are the sensor's noise columns
         std = row[P.noise_position + g]
-        tau = row[P.noise_tau_position + g]
+        correlated = row[P.noise_tau_position + g] > 0.0
         a, spread = derived[i, D.MARKOV_A + g], derived[i, D.MARKOV_SPREAD + g]
+        limit = _POS_LIM if g == 0 else (np.pi if g == 1 else (_VEL_LIM if g == 2 else _RATE_LIM))
         for j in range(3 * g, 3 * g + 3):
-            if tau > 0.0:
+            if correlated:
                 drift[i, j] = std * noise[j] if counter == 0 else a * drift[i, j] + spread * noise[j]
                 v = obs[i, j] + bias[i, j] + drift[i, j]
             else:
                 v = obs[i, j] + bias[i, j] + std * noise[j]
-            if j == O.PSI:
-                v = (v + np.pi) % (2.0 * np.pi) - np.pi
-            elif j < O.PHI:
-                v = min(max(v, -_POS_LIM), _POS_LIM)
-            elif j < O.VX:
-                v = min(max(v, -np.pi), np.pi)
-            elif j < O.P:
-                v = min(max(v, -_VEL_LIM), _VEL_LIM)
+            if j == O.PSI:  # re-wrapped into [-pi, pi): the true yaw is, and the error is far below a turn
+                v = (v + np.pi) % (2.0 * np.pi) - np.pi if abs(v) > 3.0 else v
             else:
-                v = min(max(v, -_RATE_LIM), _RATE_LIM)
+                v = min(max(v, -limit), limit)
             obs[i, j] = v
 
 
