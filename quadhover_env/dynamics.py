@@ -240,7 +240,9 @@ def _as_batch(name: str, value, last: int) -> np.ndarray:
 
 
 def state_derivative(state, rotor_speeds, params: QuadParams, force=None) -> np.ndarray:
-    """Time derivative of the state, batched over leading axes.
+    """Time derivative of the state, batched over leading axes: the paper's model (rotors, an external force,
+    rigid body) for the vehicle's layout; the kernel's further stages (lag, ground effect, rotor drag, ...) are not
+    in it.
 
     Args:
         state: ``(..., 12)`` in :class:`~quadhover_env.state.S` order.
@@ -254,7 +256,15 @@ def state_derivative(state, rotor_speeds, params: QuadParams, force=None) -> np.
     x = _as_batch("state", state, N_STATE)
     w = _as_batch("rotor_speeds", rotor_speeds, N_ROTORS)
     f = np.zeros(3) if force is None else _as_batch("force", force, 3)
-    thrust, tau_x, tau_y, tau_z = rotor_wrench(w[..., 0], w[..., 1], w[..., 2], w[..., 3], params.b, params.d, params.k)
+    if params.layout == "+":
+        thrust, tau_x, tau_y, tau_z = rotor_wrench(w[..., 0], w[..., 1], w[..., 2], w[..., 3], params.b, params.d,
+                                                   params.k)
+    else:
+        squares = w * w
+        thrusts = params.b * squares
+        thrust, tau_x, tau_y, tau_z = thrust_wrench(*(thrusts[..., j] for j in range(4)),
+                                                    *(squares[..., j] for j in range(4)), rotor_arms(params.d, True),
+                                                    params.k)
     rates = rigid_body_rates(
         x[..., S.PHI], x[..., S.THETA], x[..., S.PSI],
         x[..., S.VX], x[..., S.VY], x[..., S.VZ],

@@ -394,3 +394,13 @@ def test_rotor_inertia_conserves_the_angular_momentum_about_the_yaw_axis(tau):
     spin_change = (m[0] - w) + (m[2] - w) - (m[1] - w) - (m[3] - w)
     # exact for a fast lag (the interval means); a slow one keeps RK4's point values: Simpson's (h/tau)^4 / 2880
     assert x[S.R] == pytest.approx(j_r * spin_change / p.Iz, rel=1e-9 if tau < 1e-3 else 1e-6)
+
+
+def test_state_derivative_follows_the_layout_as_the_kernel_does():
+    from quadhover_env.dynamics import state_derivative
+
+    p = dataclasses.replace(BARE, layout="x")
+    w = np.array([900.0, 950.0, 870.0, 910.0])
+    x = in_air(phi=0.1, theta=-0.05)
+    np.testing.assert_allclose(state_derivative(x, w, p)[S.VX:], acceleration(Vehicle(params=p), x, w)[S.VX:],
+                               rtol=1e-5, atol=1e-6)
