@@ -262,8 +262,8 @@ def state_derivative(state, rotor_speeds, params: QuadParams, force=None) -> np.
     else:
         squares = w * w
         thrusts = params.b * squares
-        f, q = thrusts, squares
-        thrust, tau_x, tau_y, tau_z = thrust_wrench(f[..., 0], f[..., 1], f[..., 2], f[..., 3], q[..., 0], q[..., 1],
+        t, q = thrusts, squares
+        thrust, tau_x, tau_y, tau_z = thrust_wrench(t[..., 0], t[..., 1], t[..., 2], t[..., 3], q[..., 0], q[..., 1],
                                                     q[..., 2], q[..., 3], rotor_arms(params.d, True), params.k)
     rates = rigid_body_rates(
         x[..., S.PHI], x[..., S.THETA], x[..., S.PSI],

@@ -178,16 +178,20 @@ class Scenario:
 
     def sample_initial_state(self, rng: np.random.Generator) -> np.ndarray:
         """One initial state (12,), drawing only from ``rng`` (in a fixed order)."""
-        x = np.zeros(N_STATE)
-        x[S.X : S.Z + 1] = self.start_position
-        noise = rng.uniform(-1.0, 1.0, size=6)
-        x[S.X] += self.start_position_noise * noise[0]
-        x[S.Y] += self.start_position_noise * noise[1]
+        return self.sample_initial_states([rng])[0]
+
+    def sample_initial_states(self, rngs) -> np.ndarray:
+        """Initial states (R, 12), row j drawing only from ``rngs[j]`` (six uniforms, in a fixed order)."""
+        noise = np.array([rng.uniform(-1.0, 1.0, size=6) for rng in rngs]).reshape(len(rngs), 6)
+        x = np.zeros((len(rngs), N_STATE))
+        x[:, S.X : S.Z + 1] = self.start_position
+        x[:, S.X] += self.start_position_noise * noise[:, 0]
+        x[:, S.Y] += self.start_position_noise * noise[:, 1]
         if self.airborne:
-            x[S.Z] = min(x[S.Z] + self.start_position_noise * noise[2], 0.0)
-        x[S.PHI] = self.start_tilt * noise[3]
-        x[S.THETA] = self.start_tilt * noise[4]
-        x[S.PSI] = self.start_yaw * noise[5]
+            x[:, S.Z] = np.minimum(x[:, S.Z] + self.start_position_noise * noise[:, 2], 0.0)
+        x[:, S.PHI] = self.start_tilt * noise[:, 3]
+        x[:, S.THETA] = self.start_tilt * noise[:, 4]
+        x[:, S.PSI] = self.start_yaw * noise[:, 5]
         return x
 
 

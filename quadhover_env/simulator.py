@@ -252,12 +252,12 @@ class HoverSimulator:
     def reset(self, index: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Start new episodes for the vehicles in ``index``; vehicle index[j] draws only from rngs[j]."""
         index = np.asarray(index, dtype=np.int64)
-        scenarios = self.scenarios
-        for j, row in enumerate(index):
-            self.state[row] = scenarios[row].sample_initial_state(rngs[j])
         if not self.mixed:
+            self.state[index] = self.scenario.sample_initial_states(rngs)
             self._wind_process.reset(index, rngs)
-        else:
+        else:  # the scenario's initial state, then its wind process: each copy draws them in this order
+            for j, row in enumerate(index):
+                self.state[row] = self.scenarios[row].sample_initial_state(rngs[j])
             group = self._group[index]
             for k, (_, process) in enumerate(self._winds):
                 sel = np.flatnonzero(group == k)
