@@ -410,19 +410,22 @@ def test_a_list_of_vehicles_flies_one_per_copy_each_equal_to_its_single_env():
         QuadHoverVectorEnv(3, "hover", vehicle=vehicles)
 
 
-def test_closed_form_rotor_sums_equal_a_per_rotor_loop():
-    """rotor_aero_wrench sums the four rotors in closed form; here each rotor is summed one by one."""
+@pytest.mark.parametrize("layout", ["+", "x"])
+def test_closed_form_rotor_sums_equal_a_per_rotor_loop(layout):
+    """rotor_aero_wrench sums the four rotors in closed form; here each rotor is summed one by one (both layouts)."""
     from scipy.spatial.transform import Rotation
 
     rng = np.random.default_rng(3)
+    d, h, k_d, k_z, k_flap = 0.2, 0.04, 1.5e-4, 2e-4, 5e-6
+    c = d / math.sqrt(2)
+    positions = ([(0, -d, -h), (-d, 0, -h), (0, d, -h), (d, 0, -h)] if layout == "+"
+                 else [(-c, -c, -h), (-c, c, -h), (c, c, -h), (c, -c, -h)])
     for _ in range(50):
         phi, theta, psi = rng.uniform(-0.8, 0.8, 3)
         v, wind, rates = rng.normal(0, 3, 3), rng.normal(0, 3, 3), rng.normal(0, 2, 3)
         ws = rng.uniform(300, 1500, 4)
-        d, h, k_d, k_z, k_flap = 0.2, 0.04, 1.5e-4, 2e-4, 5e-6
-        got = rotor_aero_wrench(phi, theta, psi, *v, *rates, *wind, *ws, d, h, k_d, k_z, k_flap)
+        got = rotor_aero_wrench(phi, theta, psi, *v, *rates, *wind, *ws, d, h, k_d, k_z, k_flap, int(layout == "x"))
         rot = Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()
-        positions = [(0, -d, -h), (-d, 0, -h), (0, d, -h), (d, 0, -h)]
         force, moment = np.zeros(3), np.zeros(3)
         for r_i, w in zip(np.array(positions, dtype=float), ws):
             v_i = rot.T @ (v - wind) + np.cross(rates, r_i)

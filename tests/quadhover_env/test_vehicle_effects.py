@@ -209,29 +209,6 @@ def test_x_layout_rotor_positions_and_directions():
     np.testing.assert_allclose(a[3] / p.k, [1, -1, 1, -1])
 
 
-def test_rotor_aero_closed_form_sums_hold_for_the_x_layout():
-    from scipy.spatial.transform import Rotation
-
-    rng = np.random.default_rng(4)
-    d, h, k_d, k_z, k_flap = 0.2, 0.04, 1.5e-4, 2e-4, 5e-6
-    c = d / math.sqrt(2)
-    positions = np.array([(-c, -c, -h), (-c, c, -h), (c, c, -h), (c, -c, -h)])
-    for _ in range(20):
-        phi, theta, psi = rng.uniform(-0.8, 0.8, 3)
-        v, wind, rates = rng.normal(0, 3, 3), rng.normal(0, 3, 3), rng.normal(0, 2, 3)
-        ws = rng.uniform(300, 1500, 4)
-        got = rotor_aero_wrench(phi, theta, psi, *v, *rates, *wind, *ws, d, h, k_d, k_z, k_flap, 1)
-        rot = Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()
-        force, moment = np.zeros(3), np.zeros(3)
-        for r_i, w in zip(positions, ws):
-            v_i = rot.T @ (v - wind) + np.cross(rates, r_i)
-            h_i = -w * np.array([k_d, k_d, k_z]) * v_i
-            force += h_i
-            moment += np.cross(r_i, h_i) - k_flap * w * np.cross(v_i, [0.0, 0.0, 1.0])
-        np.testing.assert_allclose(got[:3], rot @ force, rtol=1e-10, atol=1e-12)
-        np.testing.assert_allclose(got[3:], moment, rtol=1e-10, atol=1e-12)
-
-
 # ---- Gauss-Markov sensor noise -----------------------------------------------------------------------------
 def test_correlated_noise_is_stationary_gauss_markov_with_the_given_std_and_time():
     """On the ground at rest the true observation is constant: the measured minus the true observation is the
