@@ -269,10 +269,16 @@ class HoverSimulator:
             self._pack(index)
             if self._derives:
                 kernel.derive(self.fleet, index, self.dt, self.substeps)
-        for sensed in np.flatnonzero(self.sensing[index]):
-            i, rng = int(index[sensed]), rngs[int(sensed)]
-            self.keys[i] = rng.integers(0, 2**64, dtype=np.uint64)
-            self.bias[i] = np.repeat(self._bias_std[i], 3) * rng.standard_normal(N_OBS)
+        sensed = np.flatnonzero(self.sensing[index])
+        if len(sensed):  # each sensing copy draws its noise key, then its 12 bias normals
+            keys, normals = np.empty(len(sensed), dtype=np.uint64), np.empty((len(sensed), N_OBS))
+            for j, k in enumerate(sensed):
+                rng = rngs[int(k)]
+                keys[j] = rng.integers(0, 2**64, dtype=np.uint64)
+                normals[j] = rng.standard_normal(N_OBS)
+            rows = index[sensed]
+            self.keys[rows] = keys
+            self.bias[rows] = np.repeat(self._bias_std[rows], 3, axis=1) * normals
         # motors at rest on the ground; at hover speed for a start in the air (it was hovering)
         speed = np.where(self.airborne[index], self.hover_omega[index], 0.0)
         self.rotor_speeds[index] = speed[:, None]
