@@ -35,6 +35,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+import reference_dynamics_v1 as frozen
 from quadhover_env import dynamics, reward, spaces
 from quadhover_env.spaces import O
 from quadhover_env.state import S
@@ -64,7 +65,7 @@ def rigid_body_rates(phi, theta, psi, vx, vy, vz, p, q, r, thrust, tau_x, tau_y,
 
 
 _jit = numba.njit(error_model="numpy", inline="always")
-_rotor_wrench = _jit(dynamics.rotor_wrench)
+_rotor_wrench = _jit(frozen.rotor_wrench)
 _air_drag = _jit(dynamics.air_drag)
 _rigid_body_rates = _jit(rigid_body_rates)
 _action_to_omega = _jit(spaces.action_to_omega)

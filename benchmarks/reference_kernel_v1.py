@@ -62,6 +62,7 @@ from enum import IntEnum
 import numba
 import numpy as np
 
+import reference_dynamics_v1 as frozen
 from quadhover_env import dynamics, reward, spaces
 from reference_rng_v1 import fill_ziggurat_normals  # the helpers numba-IR inlined, as v1 compiled them
 from quadhover_env.reward import RW
@@ -109,12 +110,12 @@ def pack(description: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 _jit = numba.njit(cache=True, error_model="numpy", inline="always")
-_rotor_wrench = _jit(dynamics.rotor_wrench)
+_rotor_wrench = _jit(frozen.rotor_wrench)
 _air_drag = _jit(dynamics.air_drag)
 _attitude_trig = _jit(dynamics.attitude_trig)
 _rigid_body_rates = _jit(dynamics.rigid_body_rates_trig)
-_motor_response = _jit(dynamics.motor_response)
-_rotor_aero_wrench = _jit(dynamics.rotor_aero_wrench_trig)
+_motor_response = _jit(frozen.motor_response)
+_rotor_aero_wrench = _jit(frozen.rotor_aero_wrench_trig)
 _action_to_omega = _jit(spaces.action_to_omega)
 _hover_reward = _jit(reward.hover_reward)
 

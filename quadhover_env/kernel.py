@@ -333,16 +333,24 @@ def _derivative_full(x, squares, speeds, accels, wind, row, arms, effects, out):
 
 
 @_jit
-def _slope(x, squares, speeds, accels, wind, row, geometry, out):
-    """One RK4 stage's derivative: the full model, or the paper's (its wrench from the squared speeds).
+def _slope(x, squares, speeds, accels, wrench, wind, row, geometry, out):
+    """One RK4 stage's derivative: the full model, or the paper's under its rotor ``wrench``.
 
     ``geometry`` None (a fleet of paper vehicles: numba compiles this function without the full model)
-    or (rotor arms, effects, full) (full: the vehicle uses the full model)."""
+    or (rotor arms, effects, full) (full: the vehicle uses the full model, which computes its own wrench)."""
     if geometry is not None and geometry[2]:
         _derivative_full(x, squares, speeds, accels, wind, row, geometry[0], geometry[1], out)
     else:
-        s1, s2, s3, s4 = squares
-        _derivative(x, _rotor_wrench_squares(s1, s2, s3, s4, row[P.b], row[P.d], row[P.k]), wind, row, out)
+        _derivative(x, wrench, wind, row, out)
+
+
+@_jit
+def _paper_wrench(squares, row, geometry):
+    """The paper's rotor wrench of the squared speeds, where :func:`_slope` uses it (zeros for the full model)."""
+    if geometry is not None and geometry[2]:
+        return 0.0, 0.0, 0.0, 0.0
+    s1, s2, s3, s4 = squares
+    return _rotor_wrench_squares(s1, s2, s3, s4, row[P.b], row[P.d], row[P.k])
 
 
 @_jit
@@ -368,10 +376,11 @@ def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work)
     m1, m2, m3, m4 = motor
     k1, k2, k3, k4, tmp = work
     impact = 0.0
-    if not lagging:  # instant motors: every stage at the command
+    if not lagging:  # instant motors: every stage at the command, one wrench for the whole period
         w0 = wm = wf = (c1, c2, c3, c4)
         s0 = sm = sf = (c1 * c1, c2 * c2, c3 * c3, c4 * c4)
         r0 = rm = rf = (0.0, 0.0, 0.0, 0.0)
+        t0 = tm = tf = _paper_wrench(s0, row, geometry)
     for _ in range(substeps):
         if lagging:
             a1, b1, a2, b2, a3, b3, u1, v1, y1, m1 = _lagged(m1, c1, up, down)
@@ -381,16 +390,18 @@ def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work)
             w0, wm, wf = (a1, d1, g1, n1), (a2, d2, g2, n2), (a3, d3, g3, n3)
             s0, sm, sf = (b1, e1, j1, o1), (b2, e2, j2, o2), (b3, e3, j3, o3)
             r0, rm, rf = (u1, u2, u3, u4), (v1, v2, v3, v4), (y1, y2, y3, y4)
-        _slope(x, s0, w0, r0, wind, row, geometry, k1)
+            t0, tm, tf = _paper_wrench(s0, row, geometry), _paper_wrench(sm, row, geometry), _paper_wrench(sf, row,
+                                                                                                           geometry)
+        _slope(x, s0, w0, r0, t0, wind, row, geometry, k1)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k1[j]
-        _slope(tmp, sm, wm, rm, wind, row, geometry, k2)
+        _slope(tmp, sm, wm, rm, tm, wind, row, geometry, k2)
         for j in range(12):
             tmp[j] = x[j] + 0.5 * h * k2[j]
-        _slope(tmp, sm, wm, rm, wind, row, geometry, k3)
+        _slope(tmp, sm, wm, rm, tm, wind, row, geometry, k3)
         for j in range(12):
             tmp[j] = x[j] + h * k3[j]
-        _slope(tmp, sf, wf, rf, wind, row, geometry, k4)
+        _slope(tmp, sf, wf, rf, tf, wind, row, geometry, k4)
         for j in range(12):
             x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         if x[S.Z] > 0.0:  # below the ground: put it back, at rest
@@ -402,6 +413,9 @@ def _rk4_vehicle(x, row, command, motor, lag, geometry, wind, h, substeps, work)
     if not lagging:
         m1, m2, m3, m4 = c1, c2, c3, c4
     return impact, m1, m2, m3, m4
+
+
+_NO_LAG = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @_jit
@@ -417,8 +431,10 @@ def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps
     returns its impact speed. The stages its description switches off are skipped; ``model`` None: a
     fleet of paper vehicles (the full model is not compiled in)."""
     row = vehicle[i]
-    lag = (row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0 or row[P.rotor_inertia] > 0.0,
-           _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
+    if row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0 or row[P.rotor_inertia] > 0.0:
+        lag = (True, _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
+    else:  # not read
+        lag = (False, _NO_LAG, _NO_LAG)
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
     m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
     w = (wind[i, 0], wind[i, 1], wind[i, 2])
