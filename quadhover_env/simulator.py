@@ -272,10 +272,10 @@ class HoverSimulator:
         sensed = np.flatnonzero(self.sensing[index])
         if len(sensed):  # each sensing copy draws its noise key, then its 12 bias normals
             keys, normals = np.empty(len(sensed), dtype=np.uint64), np.empty((len(sensed), N_OBS))
-            for j, k in enumerate(sensed):
-                rng = rngs[int(k)]
-                keys[j] = rng.integers(0, 2**64, dtype=np.uint64)
-                normals[j] = rng.standard_normal(N_OBS)
+            for n, copy in enumerate(sensed.tolist()):
+                rng = rngs[copy]
+                keys[n] = rng.integers(0, 2**64, dtype=np.uint64)
+                normals[n] = rng.standard_normal(N_OBS)
             rows = index[sensed]
             self.keys[rows] = keys
             self.bias[rows] = np.repeat(self._bias_std[rows], 3, axis=1) * normals
