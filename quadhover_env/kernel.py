@@ -431,7 +431,9 @@ def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps
     returns its impact speed. The stages its description switches off are skipped; ``model`` None: a
     fleet of paper vehicles (the full model is not compiled in)."""
     row = vehicle[i]
-    if row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0 or row[P.rotor_inertia] > 0.0:
+    if model is None:  # the paper's instant motors (numba compiles this variant without the lag)
+        lag = (False, _NO_LAG, _NO_LAG)
+    elif row[P.motor_tau] > 0.0 or row[P.motor_tau_down] > 0.0 or row[P.rotor_inertia] > 0.0:
         lag = (True, _coefficients(derived[i], D.LAG_UP), _coefficients(derived[i], D.LAG_DOWN))
     else:  # not read
         lag = (False, _NO_LAG, _NO_LAG)
@@ -636,7 +638,8 @@ def step(fleet: Fleet, io: StepIO, action: np.ndarray, chunks: int = 1, paper_on
     the held action, each vehicle until its episode ends. ``fleet.steps`` advances by the periods
     flown. ``chunks`` > 1: the vehicles in that many blocks on numba's threads (the same results).
     ``paper_only``: every vehicle is the paper's model (:func:`paper_only`): numba compiles a kernel
-    without the full model and the sensor stage, a third of the whole to compile on a cold cache.
+    without the full model, the motor lag and the sensor stage, a third of the whole to compile on a
+    cold cache.
     """
     model = None if paper_only else 0
     if chunks > 1:
@@ -646,11 +649,14 @@ def step(fleet: Fleet, io: StepIO, action: np.ndarray, chunks: int = 1, paper_on
 
 
 def paper_only(descriptions: np.ndarray) -> bool:
-    """Whether every description row (N, F) is the paper's model: ``+`` layout, no ground effect, rotor or
-    frame aerodynamics, trim or sensor model (motor lag and delay are in the paper kernel too)."""
+    """Whether every description row (N, F) is the paper's model: ``+`` layout, instant motors, no ground
+    effect, rotor inertia, rotor or frame aerodynamics, trim or sensor model (a delay is in the paper
+    kernel too). Its kernel leaves the rest out: the ideal vehicle's step as fast as before they existed
+    (the motor lag's code alone, never run, slowed it by ~10 %, docs/benchmarks.md)."""
     d = np.asarray(descriptions)
-    off = [P.layout, P.ground_effect, P.rotor_inertia, P.k_h, P.k_d, P.k_z, P.k_flap, P.frame_drag_xy, P.frame_drag_z,
-           *range(P.trim_force_x, P.trim_torque_z + 1), *range(P.noise_position, P.noise_bias_rate + 1)]
+    off = [P.motor_tau, P.motor_tau_down, P.layout, P.ground_effect, P.rotor_inertia, P.k_h, P.k_d, P.k_z,
+           P.k_flap, P.frame_drag_xy, P.frame_drag_z, *range(P.trim_force_x, P.trim_torque_z + 1),
+           *range(P.noise_position, P.noise_bias_rate + 1)]
     return bool(np.all(d[:, off] == 0.0))
 
 

@@ -381,3 +381,20 @@ def test_state_derivative_follows_the_layout_as_the_kernel_does():
     x = in_air(phi=0.1, theta=-0.05)
     np.testing.assert_allclose(state_derivative(x, w, p)[S.VX:], acceleration(Vehicle(params=p), x, w)[S.VX:],
                                rtol=1e-5, atol=1e-6)
+
+
+def test_only_the_paper_vehicle_flies_the_paper_kernel():
+    """A fleet of paper vehicles compiles a kernel without the lag, the full model and the sensors: any vehicle that
+    has one of them (a motor lag alone, too) must not be flown by it."""
+    lagging = Vehicle(params=QuadParams(motor_tau=0.05))
+    assert QuadHoverEnv("hover").sim.paper_only
+    for v in (lagging, Vehicle(params=QuadParams(rotor_inertia=1e-5)), VEHICLES["realistic"], VEHICLES["crazyflie"]):
+        assert not QuadHoverEnv("hover", vehicle=v).sim.paper_only
+    assert not QuadHoverEnv("hover", randomize={"m": (4.0, 4.5)}).sim.paper_only
+    a, b = QuadHoverEnv("gust"), QuadHoverEnv("gust", vehicle=lagging)
+    a.reset(seed=0)
+    b.reset(seed=0)
+    for _ in range(5):
+        oa, *_ = a.step(np.full(4, 0.2, np.float32))
+        ob, *_ = b.step(np.full(4, 0.2, np.float32))
+    assert not np.array_equal(oa, ob)  # the lag is flown
