@@ -71,6 +71,7 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from numba.core import types
 from numba.extending import overload
 
 from . import aero, dynamics, motor, reward, spaces
@@ -440,10 +441,7 @@ def _integrate_row(i, state, command, motor, wind, vehicle, derived, h, substeps
     c = (command[i, 0], command[i, 1], command[i, 2], command[i, 3])
     m = (motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3]) if lag[0] else c
     w = (wind[i, 0], wind[i, 1], wind[i, 2])
-    if model is None:
-        impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, None, w, h, substeps, work)
-    else:
-        impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, _geometry(row), w, h, substeps, work)
+    impact, m1, m2, m3, m4 = _rk4_vehicle(state[i], row, c, m, lag, _model_geometry(model, row), w, h, substeps, work)
     motor[i, 0], motor[i, 1], motor[i, 2], motor[i, 3] = m1, m2, m3, m4
     return impact
 
@@ -463,6 +461,20 @@ def _geometry(row):
     )
     full = layout_x or effects[0] or effects[1] or effects[2] or effects[3] or effects[4] or effects[5]
     return _rotor_arms(row[P.d], layout_x), effects, full
+
+
+def _model_geometry(model, row):
+    """None for a fleet of paper vehicles (``model`` None), else :func:`_geometry` of the row: chosen when
+    compiled, so the full model's kernel compiles one RK4 (a branch on ``model`` at run time had numba type
+    and compile the paper fleet's RK4 in it too, its dead branch: half a second of a cold compile)."""
+    return None if model is None else _geometry(row)
+
+
+@overload(_model_geometry, inline="always")
+def _model_geometry_compiled(model, row):
+    if isinstance(model, types.NoneType):
+        return lambda model, row: None
+    return lambda model, row: _geometry(row)
 
 
 @_jit
@@ -573,7 +585,7 @@ def _finite_row(i, obs):
 # A compiled function of its own, called (not inlined) by the entry points: inlined into a prange loop,
 # its writes through the arrays of a named tuple were dropped by numba's parfor pass (numba 0.68;
 # tests/test_vehicle.py compares threaded and serial batches).
-@_compiled
+@_jit_called
 def _vehicles(lo, hi, fleet, io, action, model):
     """Vehicles lo..hi-1, one after the other (its data stays in L1, where a pass per stage over every
     vehicle would re-read all of them each time), each through the control periods of the step in

@@ -18,6 +18,7 @@ The frozen presets are in :data:`RANDOMIZATIONS`.
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Mapping
@@ -92,6 +93,21 @@ def _parse_range(name: str, spec) -> Range:
         return Range(spec[0], spec[1], relative)
     except ValueError as e:
         raise ValueError(f"randomize[{name!r}]: {e}") from None
+
+
+_SPECIAL_FIELDS = ("thrust_to_weight", "delay_steps", "inertia", "noise")
+
+
+@functools.lru_cache(maxsize=256)
+def _plain_columns(ranges: tuple[tuple[str, Range], ...]):
+    """The fields of ``ranges`` drawn as value = low + (high - low) u into their own column, as arrays
+    (columns, index into u, low, high, relative), or None if there are none."""
+    plain = [(c, key, r) for c, (key, r) in enumerate(ranges) if key not in _SPECIAL_FIELDS]
+    if not plain:
+        return None
+    return (np.array([_COLUMN[key] for _, key, _ in plain]), np.array([c for c, _, _ in plain]),
+            np.array([r.low for _, _, r in plain]), np.array([r.high for _, _, r in plain]),
+            np.array([r.relative for _, _, r in plain]))
 
 
 @dataclass(frozen=True)
@@ -212,6 +228,12 @@ class Randomization:
         out = np.array(base, dtype=np.float64, copy=True)
         keys = dict(self.ranges)
         ratio = None
+        plain = _plain_columns(self.ranges)
+        if plain is not None:  # every plain field at once (the same arithmetic per element as one at a time)
+            cols, c, low, high, relative = plain
+            b = base[:, cols]
+            lo, hi = np.where(relative, b * (1.0 + low), low), np.where(relative, b * (1.0 + high), high)
+            out[:, cols] = lo + (hi - lo) * u[:, c]
         for c, (key, r) in enumerate(self.ranges):
             uc = u[:, c]
             if key == "thrust_to_weight":
@@ -219,14 +241,10 @@ class Randomization:
             elif key == "delay_steps":
                 first, last = math.ceil(r.low), math.floor(r.high)
                 out[:, _COLUMN[key]] = first + np.minimum(np.floor(uc * (last - first + 1)), last - first)
-            elif key in ("inertia", "noise"):
+            elif key in ("inertia", "noise"):  # after the plain fields: Ix, Iy, Iz are drawn first, then scaled
                 lo, hi = r.bounds(1.0)
                 cols = _INERTIA_COLUMNS if key == "inertia" else _NOISE_COLUMNS
                 out[:, cols] *= (lo + (hi - lo) * uc)[:, None]
-            else:
-                j = _COLUMN[key]
-                lo, hi = (base[:, j] * (1.0 + r.low), base[:, j] * (1.0 + r.high)) if r.relative else (r.low, r.high)
-                out[:, j] = lo + (hi - lo) * uc
         if "motor_tau" in keys and "motor_tau_down" not in keys:  # a spin-down equal to spin-up follows it
             tied = base[:, _COLUMN["motor_tau_down"]] == base[:, _COLUMN["motor_tau"]]
             out[tied, _COLUMN["motor_tau_down"]] = out[tied, _COLUMN["motor_tau"]]

@@ -259,6 +259,36 @@ def test_each_copy_draws_its_own_vehicle_within_the_ranges_reproducibly():
     assert sinfo["vehicle"]["m"] == v["m"][9] and sinfo["vehicle"]["delay_steps"] == v["delay_steps"][9]
 
 
+@pytest.mark.parametrize("name", ["realistic", "wide"])
+@pytest.mark.parametrize("base", ["ideal", "realistic", "crazyflie"])
+def test_every_drawn_field_is_its_range_at_its_uniform(name, base):
+    """Randomization.draw, field by field in closed form: low + (high - low) u from each row's own base value
+    (relative) or the bounds (absolute); inertia and noise scale their columns; delay_steps is whole steps."""
+    from quadhover_env.randomization import RANDOMIZATIONS, _COLUMN, _INERTIA_COLUMNS, _NOISE_COLUMNS
+
+    dist = RANDOMIZATIONS[name]
+    rows = np.array([list(VEHICLES[base].describe().values())] * 40)
+    rows[:, P.m] *= np.linspace(0.9, 1.1, 40)  # rows with their own base values
+    u = np.random.default_rng(3).random((40, len(dist.ranges)))
+    out = dist.draw(rows, u)
+    for c, (key, r) in enumerate(dist.ranges):
+        if key == "thrust_to_weight":
+            ratio = r.low + (r.high - r.low) * u[:, c]
+            np.testing.assert_array_equal(out[:, P.omega_max], np.sqrt(ratio * out[:, P.m] * out[:, P.g]
+                                                                         / (4.0 * out[:, P.b])))
+        elif key == "delay_steps":
+            assert set(np.unique(out[:, P.delay_steps])) <= set(range(math.ceil(r.low), math.floor(r.high) + 1))
+            np.testing.assert_array_equal(out[:, P.delay_steps], np.floor(r.low + u[:, c] * (r.high - r.low + 1)))
+        elif key in ("inertia", "noise"):
+            cols = _INERTIA_COLUMNS if key == "inertia" else _NOISE_COLUMNS
+            lo, hi = r.bounds(1.0)
+            np.testing.assert_array_equal(out[:, cols], rows[:, cols] * (lo + (hi - lo) * u[:, c])[:, None])
+        else:
+            j = _COLUMN[key]
+            lo, hi = (rows[:, j] * (1.0 + r.low), rows[:, j] * (1.0 + r.high)) if r.relative else (r.low, r.high)
+            np.testing.assert_array_equal(out[:, j], lo + (hi - lo) * u[:, c], err_msg=key)
+
+
 def test_randomized_realistic_vector_copy_equals_single_env():
     kw = dict(vehicle="realistic", randomize="realistic", action_history=3)
     vec = QuadHoverVectorEnv(4, "turbulence", autoreset_mode="SameStep", **kw)
