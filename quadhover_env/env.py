@@ -51,7 +51,7 @@ class QuadHoverEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(low, high, (12 + 4 k,), float32)``; values are clipped to the bounds (the episode ends before a
+    ``Box(low, high, (12 + 4 k (+ 3),), float32)``; values are clipped to the bounds (the episode ends before a
     bound is passed, except the angles, which are wrapped or end the episode at 1 rad). With a
     sensor model (``vehicle="realistic"``) these are the *measured* values: true + bias + noise.
 
@@ -70,10 +70,17 @@ class QuadHoverEnv(gym.Env):
     | 10  | body pitch rate q                   | -20   | 20   | rad/s |
     | 11  | body yaw rate r                     | -20   | 20   | rad/s |
     | 12+4j .. 15+4j | action of j + 1 steps ago (``action_history=k``, j < k) | -1 | 1 | |
+    | 12+4k .. 14+4k | integral of entries 0, 1, 2 over the episode (``error_integral=True``) | -2 | 2 | m.s |
 
     The action history (off by default, k = 0) holds the policy's last k actions, clipped to [-1, 1],
     newest first; at an episode start it is filled with the action of the motors' initial speed
     (motors off on the ground, hover speed for a start in the air).
+
+    The error integral (off by default) is the time integral of the *observed* position errors (entries
+    0-2, noise included: what the policy sees), 0 at every episode start; each step adds ``n x 0.01 s x``
+    the error observed after it, n the control periods flown (``frame_skip``, fewer if the episode ended
+    in one), and clips each entry to +-``spaces.INTEGRAL_LIMIT`` (2 m.s). It gives a policy integral
+    action: the hover thrust of a randomised vehicle is not in the state.
 
     ## Rewards
 
@@ -102,8 +109,8 @@ class QuadHoverEnv(gym.Env):
     ## Arguments
 
     ``gym.make("QuadHover-v0", scenario="hover", vehicle=None, randomize=None, action_history=0,
-    params=None, render_mode=None, substeps=1, reward_weights=None)``; an unknown argument or a bad
-    value raises ValueError naming it and what it may be (docs/developing-api.md).
+    error_integral=False, params=None, render_mode=None, substeps=1, reward_weights=None)``; an unknown
+    argument or a bad value raises ValueError naming it and what it may be (docs/developing-api.md).
 
     * ``scenario``: a name (``hover``, ``gust``, ``cosine_gust``, ``turbulence``, ``tilted``) or a
       :class:`~quadhover_env.scenarios.Scenario`.
@@ -114,6 +121,7 @@ class QuadHoverEnv(gym.Env):
       (``"realistic"``), a dict or a :class:`~quadhover_env.randomization.Randomization`; the drawn
       vehicle is ``info["vehicle"]`` at reset.
     * ``action_history``: append the last k actions to the observation (0: off).
+    * ``error_integral``: append the time integrals of the observed position errors (3 entries, m.s; False: off).
     * ``reward_weights``: the weights of the reward's terms, a dict of some of ``position_l1``,
       ``position``, ``tilt``, ``yaw``, ``velocity``, ``rate``, ``effort``, ``action_rate`` (the rest
       keep their defaults) or a :class:`~quadhover_env.reward.RewardWeights`; each finite and >= 0.
@@ -153,6 +161,7 @@ class QuadHoverEnv(gym.Env):
         vehicle: str | Vehicle | None = None,
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
+        error_integral: bool = False,
         action_rate_penalty: float | None = None,
         effort_penalty: float | None = None,
         reward_weights: dict[str, float] | RewardWeights | None = None,
@@ -163,8 +172,8 @@ class QuadHoverEnv(gym.Env):
         self.scenario = get_scenario(scenario)
         self.options = EnvOptions.create(
             scenario=scenario, vehicle=vehicle, params=params, randomize=randomize, action_history=action_history,
-            frame_skip=frame_skip, reward_weights=reward_weights, substeps=substeps,
-            effort_penalty=effort_penalty, action_rate_penalty=action_rate_penalty)
+            error_integral=error_integral, frame_skip=frame_skip, reward_weights=reward_weights,
+            substeps=substeps, effort_penalty=effort_penalty, action_rate_penalty=action_rate_penalty)
         """Every option of this env (:class:`~quadhover_env.options.EnvOptions`)."""
         self.sim = HoverSimulator(1, self.options)
         self.frame_skip = self.sim.frame_skip
@@ -175,7 +184,8 @@ class QuadHoverEnv(gym.Env):
         self.params = self.sim.params
         self.render_mode = render_mode
         self.action_space = gym_spaces.Box(-1.0, 1.0, (N_ACTION,), np.float32)
-        self.observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history), dtype=np.float32)
+        self.observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history, self.sim.error_integral),
+                                                 dtype=np.float32)
         self._renderer: Renderer | None = None
         self._index = np.zeros(1, dtype=np.int64)
 

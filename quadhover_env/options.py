@@ -11,7 +11,8 @@ The single env, the vector env and the simulator they share all take their optio
 Each field has a *role* (``EnvOptions.role(name)``), which says who chooses it when a trained policy
 is flown:
 
-* ``"policy"`` -- what the policy sees and how often it acts (``action_history``, ``frame_skip``).
+* ``"policy"`` -- what the policy sees and how often it acts (``action_history``, ``error_integral``,
+  ``frame_skip``).
   A trained model is always flown with its own values (``policy_options``).
 * ``"experiment"`` -- the task and the vehicle (``scenario``, ``vehicle``, ``params``, ``randomize``,
   ``substeps``): chosen by whoever runs the experiment (a scorecard flies every policy on the same).
@@ -24,6 +25,8 @@ import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from .params import QuadParams
 from .randomization import RANDOMIZATIONS, Randomization, get_randomization
@@ -78,6 +81,8 @@ class EnvOptions:
     """Domain randomisation (a name of ``RANDOMIZATIONS``, a dict or a :class:`Randomization`; None: off)."""
     action_history: int = field(default=0, metadata=_role("policy"))
     """The last k actions appended to the observation (0: off)."""
+    error_integral: bool = field(default=False, metadata=_role("policy"))
+    """The time integrals of the observed position errors x, y, z appended to the observation, m.s."""
     frame_skip: int = field(default=1, metadata=_role("policy"))
     """Control periods of 10 ms each action is held for."""
     reward_weights: RewardWeights = field(default_factory=RewardWeights, metadata=_role("training"))
@@ -96,6 +101,10 @@ class EnvOptions:
         put(self, "randomize", get_randomization(self.randomize))
         put(self, "action_history", check_int("action_history", self.action_history, 0, MAX_ACTION_HISTORY,
                                               "the number of past actions appended to the observation"))
+        if not isinstance(self.error_integral, (bool, np.bool_)):
+            raise ValueError(f"error_integral must be True or False (append the position-error integrals to the "
+                             f"observation), got {self.error_integral!r}")
+        put(self, "error_integral", bool(self.error_integral))
         put(self, "frame_skip", check_int("frame_skip", self.frame_skip, 1, MAX_FRAME_SKIP,
                                           "the 10 ms control periods each action is held for"))
         if not isinstance(self.reward_weights, RewardWeights):

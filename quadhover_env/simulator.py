@@ -23,7 +23,7 @@ import numpy as np
 from . import kernel
 from .options import EnvOptions
 from .scenarios import DT, Scenario, get_scenario
-from .spaces import N_ACTION, N_OBS, omega_to_action
+from .spaces import INTEGRAL_LIMIT, N_ACTION, N_INTEGRAL, N_OBS, O, omega_to_action
 from .state import N_STATE
 from .validation import check_int
 from .vehicle import DESCRIPTION_KEYS, N_SENSOR, P, Vehicle
@@ -98,6 +98,8 @@ class HoverSimulator:
             for base in dict.fromkeys(bases):
                 self.randomize.check(base)
         self.action_history = options.action_history
+        self.error_integral = options.error_integral
+        """Whether the observation ends with the integrals of the observed position errors."""
         self.reward_weights = options.reward_weights
         """The weights of the reward's terms (:class:`~quadhover_env.reward.RewardWeights`)."""
         self._weights = self.reward_weights.as_array()
@@ -127,6 +129,9 @@ class HoverSimulator:
         """(N, 12) the time-correlated part of each copy's sensor noise (Gauss-Markov state; 0 for white groups)."""
         self.history = np.zeros((n, self.action_history, N_ACTION), dtype=np.float32)
         self._last_action = np.zeros((n, N_ACTION))  # the previous clipped actions (only with an action_rate weight)
+        self.integral = np.zeros((n, N_INTEGRAL if self.error_integral else 0))
+        """(N, 3) the time integral of each copy's observed position error (O.EX, O.EY, O.EZ) over its episode,
+        m.s, each clipped to +-:data:`~quadhover_env.spaces.INTEGRAL_LIMIT` (N, 0 without ``error_integral``)."""
 
         self.state = np.zeros((n, N_STATE))
         self.target = np.array([s.target for s in scenarios], dtype=np.float64)
@@ -208,16 +213,22 @@ class HoverSimulator:
 
     @property
     def observation_size(self) -> int:
-        """Length of the observation: 12 + 4 per remembered action."""
-        return N_OBS + N_ACTION * self.action_history
+        """Length of the observation: 12 + 4 per remembered action (+ 3 with the error integral)."""
+        return N_OBS + N_ACTION * self.action_history + (N_INTEGRAL if self.error_integral else 0)
 
     def observation(self, index=None) -> np.ndarray:
-        """A new array of the observation the policy sees (all copies, or rows ``index``)."""
+        """A new array of the observation the policy sees (all copies, or rows ``index``): the measured
+        12, then the action history, then the error integral."""
         obs = self.obs if index is None else self.obs[index]
-        if not self.action_history:
+        if not self.action_history and not self.error_integral:
             return obs.copy()
-        hist = self.history if index is None else self.history[index]
-        return np.concatenate([obs, hist.reshape(len(obs), -1)], axis=1)
+        parts = [obs]
+        if self.action_history:
+            hist = self.history if index is None else self.history[index]
+            parts.append(hist.reshape(len(obs), -1))
+        if self.error_integral:
+            parts.append((self.integral if index is None else self.integral[index]).astype(np.float32))
+        return np.concatenate(parts, axis=1)
 
     def true_observation(self) -> np.ndarray:
         """(N, 12) float32: the observation without sensor noise (what the reward sees)."""
@@ -288,6 +299,7 @@ class HoverSimulator:
         self.history[index] = initial[:, None, None]
         self._last_action[index] = initial[:, None]
         self.steps[index] = 0
+        self.integral[index] = 0.0
         self.wind[index] = 0.0
         kernel.observe_measured(index, self.fleet, self.obs, self.paper_only)
 
@@ -295,6 +307,7 @@ class HoverSimulator:
         """Advance every vehicle by ``frame_skip`` control periods under ``action`` (held), or until its
         episode ends in one of them (one kernel call); results land in ``obs``, ``reward`` (the mean over
         the periods flown), ``code``; ``wind`` is the wind of each vehicle's last period flown."""
+        before = self.steps.copy() if self.error_integral else None
         if self.frame_skip == 1:
             if not self.mixed:
                 self.wind[:] = self._wind_process.velocity(self.steps * self.dt)
@@ -307,6 +320,15 @@ class HoverSimulator:
         if self.action_history:
             self.history[:, 1:] = self.history[:, :-1]
             self.history[:, 0] = np.clip(action, -1.0, 1.0)
+        if before is not None:
+            self._integrate(self.steps - before)
+
+    def _integrate(self, periods: np.ndarray) -> None:
+        """Add each copy's observed position error, held over the ``periods`` (N,) control periods it just
+        flew (``frame_skip``, fewer if its episode ended in one), to its error integral; clip it."""
+        error = self.obs[:, O.EX:O.EZ + 1].astype(np.float64)
+        self.integral += (periods * self.dt)[:, None] * error
+        np.clip(self.integral, -INTEGRAL_LIMIT, INTEGRAL_LIMIT, out=self.integral)
 
     def _step_frames(self, action: np.ndarray) -> None:
         """``frame_skip`` > 1: every period's wind up front (it does not depend on the vehicle), then one

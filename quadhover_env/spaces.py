@@ -53,10 +53,22 @@ OBS_HIGH = np.array(
 )
 OBS_LOW = -OBS_HIGH
 
-def observation_bounds(action_history: int = 0) -> tuple[np.ndarray, np.ndarray]:
+N_INTEGRAL = 3
+"""Entries of the error integral (``error_integral=True``): the integrals of ``O.EX``, ``O.EY``, ``O.EZ``."""
+
+INTEGRAL_LIMIT = 2.0
+"""Each error-integral entry is clipped to +-this, m.s (anti-windup). 2 m.s holds the whole take-off of the
+built-in scenarios (1 m of error decaying over ~2 s integrates to about 1 m.s) and, at the other end, a 1 cm
+steady offset for 200 s: room for any integral a hover correction needs, while a vehicle stuck far from its
+target (held on the ground, pushed by a steady wind) winds up no more than 2 s of a 1 m error."""
+
+
+def observation_bounds(action_history: int = 0, error_integral: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) of the observation: the 12 of :class:`O`, then ``action_history`` past actions
-    (4 each, in [-1, 1], newest first)."""
-    high = np.concatenate([OBS_HIGH, np.ones(N_ACTION * action_history, dtype=np.float32)])
+    (4 each, in [-1, 1], newest first), then (``error_integral``) the 3 position-error integrals in
+    +-:data:`INTEGRAL_LIMIT`."""
+    high = np.concatenate([OBS_HIGH, np.ones(N_ACTION * action_history, dtype=np.float32),
+                           np.full(N_INTEGRAL if error_integral else 0, INTEGRAL_LIMIT, dtype=np.float32)])
     return -high, high
 
 

@@ -46,9 +46,10 @@ class QuadHoverVectorEnv(VectorEnv):
         substeps: RK4 sub-steps per control step.
         frame_skip: control periods (10 ms each) per step, the action held over them; the reward is
             the mean of their rewards, and a copy whose episode ends in one stops there (as the single env).
-        vehicle, randomize, action_history: as for the single env (:class:`~quadhover_env.env.QuadHoverEnv`);
-            with ``randomize`` every copy draws its own vehicle at each of its resets. ``vehicle`` may
-            also be a list of N vehicles, one per copy: many different vehicles in one kernel call.
+        vehicle, randomize, action_history, error_integral: as for the single env
+            (:class:`~quadhover_env.env.QuadHoverEnv`); with ``randomize`` every copy draws its own vehicle
+            at each of its resets. ``vehicle`` may also be a list of N vehicles, one per copy: many different
+            vehicles in one kernel call.
         num_threads: numba threads for batches of at least ``kernel.PARALLEL_MIN_ENVS`` (1024) copies
             (default None: numba's thread count; 1: serial). Results are identical either way.
         reward_weights, action_rate_penalty, effort_penalty: the reward's weights, as for the single env.
@@ -82,6 +83,7 @@ class QuadHoverVectorEnv(VectorEnv):
         vehicle: str | Vehicle | Sequence[str | Vehicle] | None = None,
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
+        error_integral: bool = False,
         num_threads: int | None = None,
         action_rate_penalty: float | None = None,
         effort_penalty: float | None = None,
@@ -100,8 +102,8 @@ class QuadHoverVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.options = EnvOptions.create(
             scenario=scenario, vehicle=vehicle, params=params, randomize=randomize, action_history=action_history,
-            frame_skip=frame_skip, reward_weights=reward_weights, substeps=substeps,
-            effort_penalty=effort_penalty, action_rate_penalty=action_rate_penalty)
+            error_integral=error_integral, frame_skip=frame_skip, reward_weights=reward_weights,
+            substeps=substeps, effort_penalty=effort_penalty, action_rate_penalty=action_rate_penalty)
         """Every option of this env (:class:`~quadhover_env.options.EnvOptions`)."""
         self.sim = HoverSimulator(num_envs, self.options, num_threads)
         self.frame_skip = self.sim.frame_skip
@@ -121,7 +123,8 @@ class QuadHoverVectorEnv(VectorEnv):
                                                meaning="the time limit in steps; None: the scenario's")
         self.render_mode = None
         self.single_action_space = gym_spaces.Box(-1.0, 1.0, (N_ACTION,), np.float32)
-        self.single_observation_space = gym_spaces.Box(*observation_bounds(self.sim.action_history), dtype=np.float32)
+        bounds = observation_bounds(self.sim.action_history, self.sim.error_integral)
+        self.single_observation_space = gym_spaces.Box(*bounds, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._rngs = [seeding.np_random(None)[0] for _ in range(n)]

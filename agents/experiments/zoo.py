@@ -166,7 +166,8 @@ def load_zoo_policy(run: Path, algo: str, checkpoint: int | None = None, untrain
 def _run_env_kwargs(run: Path, env_id: str) -> dict:
     """The env keywords the run was trained with: ``--env-kwargs`` (``args.yml``) if given, else the
     hyperparameter file's ``env_kwargs`` (``config.yml``). Of these, the policy is flown with its
-    ``"policy"`` options (:func:`quadhover_env.options.policy_options`: action_history, frame_skip)."""
+    ``"policy"`` options (:func:`quadhover_env.options.policy_options`: action_history, error_integral,
+    frame_skip)."""
     args = run / env_id / "args.yml"
     given = dict(read_zoo_yaml(args)).get("env_kwargs") if args.is_file() else None
     kwargs = given if given else _run_hyperparams(run, env_id).get("env_kwargs") or {}

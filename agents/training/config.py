@@ -185,6 +185,9 @@ class TrainConfig:
     {"relative": [lo, hi]}}; every training episode draws its own vehicle."""
     action_history: int = 0
     """Append the last k actions to the observation; the trained model is always flown with it."""
+    error_integral: bool = False
+    """Append the time integrals of the observed position errors x, y, z (m.s, clipped to +-2) to the
+    observation (integral action); the trained model is always flown with them."""
     reward_weights: str = TRAIN_REWARD_WEIGHTS
     """Weights of the training reward, comma-separated name=value pairs of the env's reward_weights
     (position_l1, position, tilt, yaw, velocity, rate, effort, action_rate); the others keep the env's
@@ -295,13 +298,14 @@ def per_copy_scenario_names(scenario: str, n_envs: int) -> tuple[str, ...]:
 
 def training_env_options(cfg: TrainConfig, n_envs: int | None = None) -> EnvOptions:
     """The :class:`~quadhover_env.EnvOptions` of a run's training envs (``n_envs`` copies, default
-    ``cfg.n_envs``): its scenarios, vehicle, randomisation, action history, frame skip and reward
+    ``cfg.n_envs``): its scenarios, vehicle, randomisation, action history, error integral, frame skip and reward
     weights. ValueError naming the option for a bad value."""
     return EnvOptions(
         scenario=per_copy_scenario_names(cfg.scenario, cfg.n_envs if n_envs is None else n_envs),
         vehicle=parse_vehicle(cfg.vehicle),
         randomize=parse_randomize(cfg.randomize),
         action_history=cfg.action_history,
+        error_integral=cfg.error_integral,
         frame_skip=cfg.frame_skip,
         reward_weights=resolve_reward_weights(parse_reward_weights(cfg.reward_weights)),
     )

@@ -13,8 +13,8 @@ then the actor MLP, then the model's deterministic action clipped to the action 
 (SB3's ``MlpPolicy``) or the thrust-mean action of :class:`agents.thrust_mean.ThrustMeanPolicy`,
 the closed form over the clipped Gaussian (erf / exp). The value network is not exported.
 
-The ONNX graph takes ``observation`` (float32, [batch, 12 + 4k]) and gives ``action`` (float32,
-[batch, 4]); its ``doc_string`` and ``metadata_props`` carry the layouts and the provenance. The C
+The ONNX graph takes ``observation`` (float32, [batch, 12 + 4k (+ 3 with the error integral)]) and gives
+``action`` (float32, [batch, 4]); its ``doc_string`` and ``metadata_props`` carry the layouts and the provenance. The C
 file defines ``void quadhover_policy(const float *obs, float *action)`` (no allocation, only
 <math.h>); its header comment says the same. Usage: docs/export.md.
 """
@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from quadhover_env.spaces import INTEGRAL_LIMIT
 
 from .errors import UserError
 from .policies import BUILTIN, PRETRAINED_MODEL, ROBUST_DIR, ROBUST_MODEL, NormalizedSB3Policy, check_policy_name
@@ -87,6 +89,8 @@ class PolicyWeights:
     """Control periods each action is held for (the model's training frame_skip)."""
     provenance: tuple[str, ...]
     """Lines saying which model this is and how it was trained."""
+    error_integral: bool = False
+    """Whether the observation ends with the 3 position-error integrals (the model's ``error_integral``)."""
 
     @property
     def n_obs(self) -> int:
@@ -98,7 +102,7 @@ class PolicyWeights:
 
     @property
     def action_history(self) -> int:
-        return (self.n_obs - 12) // 4
+        return (self.n_obs - 12 - 3 * self.error_integral) // 4
 
     def layer_sizes(self) -> list[int]:
         return [self.n_obs, *(int(b.size) for _, b in self.hidden), self.n_action]
@@ -183,6 +187,7 @@ def policy_weights(policy: NormalizedSB3Policy, name: str) -> PolicyWeights:
         action_low=np.asarray(model.action_space.low, dtype=np.float32).reshape(-1),
         action_high=np.asarray(model.action_space.high, dtype=np.float32).reshape(-1),
         frame_skip=policy.env_options.frame_skip, provenance=tuple(_provenance(name)),
+        error_integral=policy.env_options.error_integral,
     )
 
 
@@ -212,7 +217,8 @@ def _provenance(name: str) -> list[str]:
             lines.append(f"selected: {data.get('timesteps', '?')} steps, seed {data.get('seed', '?')} "
                          "(PROVENANCE.json)")
         else:
-            keep = ("algo", "scenario", "vehicle", "randomize", "action_history", "frame_skip", "timesteps", "seed")
+            keep = ("algo", "scenario", "vehicle", "randomize", "action_history", "error_integral", "frame_skip",
+                    "timesteps", "seed")
             lines.append("trained with config.json: " + ", ".join(f"{k}={data[k]}" for k in keep if k in data))
         break
     from quadhover_env import __version__
@@ -221,7 +227,7 @@ def _provenance(name: str) -> list[str]:
     return lines
 
 
-def observation_layout(k: int) -> list[str]:
+def observation_layout(k: int, error_integral: bool = False) -> list[str]:
     """One line per observation entry (the env's table, quadhover_env/env.py)."""
     rows = ["x - x_target, north (m)", "y - y_target, east (m)", "z - z_target, down: + = too low (m)",
             "roll phi (rad)", "pitch theta (rad)", "yaw psi, wrapped to [-pi, pi) (rad)",
@@ -231,6 +237,10 @@ def observation_layout(k: int) -> list[str]:
     if k:
         lines.append(f"obs[12 + 4 j .. 15 + 4 j], j = 0..{k - 1}: the action of j + 1 steps ago (rotors 1-4, "
                      "clipped to [-1, 1], newest first; at an episode start the action of the initial rotor speed)")
+    if error_integral:
+        lines.append(f"obs[{12 + 4 * k} .. {14 + 4 * k}]: the time integrals of obs[0], obs[1], obs[2] since the "
+                     "episode start (m.s; the caller keeps them: add 0.01 s x the observed error every control "
+                     f"period, clip each to +-{INTEGRAL_LIMIT:g}, zero at a start)")
     return lines
 
 
@@ -248,12 +258,13 @@ def describe(w: PolicyWeights) -> list[str]:
     hold = ("called every control period (100 Hz)" if w.frame_skip == 1 else
             f"called every {w.frame_skip} control periods (100 / {w.frame_skip} Hz), each action held in between "
             f"(the model was trained with frame_skip {w.frame_skip})")
-    observation = (f"Observation: {w.n_obs} floats = 12 + 4 * action_history (action_history = {w.action_history}), "
-                   "the raw (unnormalised) QuadHover-v0 observation:")
+    observation = (f"Observation: {w.n_obs} floats = 12 + 4 * action_history (action_history = {w.action_history})"
+                   + (" + 3 error integrals" if w.error_integral else "")
+                   + ", the raw (unnormalised) QuadHover-v0 observation:")
     computes = (f"Computes: {normaliser}, actor MLP {sizes} ({w.activation}), then {det}, clipped to the action box: "
                 "policy.predict(obs, deterministic=True).")
     return [
-        observation, *("  " + line for line in observation_layout(w.action_history)),
+        observation, *("  " + line for line in observation_layout(w.action_history, w.error_integral)),
         f"Action: {w.n_action} floats, {ACTION_LAYOUT}.",
         computes,
         f"Rate: {hold}.",
@@ -303,7 +314,8 @@ def onnx_model(w: PolicyWeights):
     model = helper.make_model(graph, producer_name="quadhover", opset_imports=[helper.make_opsetid("", ONNX_OPSET)],
                               ir_version=ONNX_IR_VERSION, doc_string="\n".join(describe(w)))
     meta = {"observation_size": str(w.n_obs), "action_history": str(w.action_history),
-            "action_size": str(w.n_action), "observation_layout": "\n".join(observation_layout(w.action_history)),
+            "error_integral": str(w.error_integral).lower(), "action_size": str(w.n_action),
+            "observation_layout": "\n".join(observation_layout(w.action_history, w.error_integral)),
             "action_layout": ACTION_LAYOUT, "deterministic_action": w.deterministic_action,
             "frame_skip": str(w.frame_skip), "provenance": "\n".join(w.provenance)}
     helper.set_model_props(model, meta)

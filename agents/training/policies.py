@@ -24,7 +24,7 @@ import numpy as np
 
 from quadhover_env import EnvOptions, Vehicle, get_vehicle
 from quadhover_env.params import QuadParams
-from quadhover_env.spaces import N_ACTION, N_OBS
+from quadhover_env.spaces import N_ACTION, N_INTEGRAL, N_OBS
 
 from .checkpoints import vecnormalize_path_for
 from .errors import UserError
@@ -91,8 +91,8 @@ class NormalizedSB3Policy:
     """An SB3 model plus its frozen ``VecNormalize`` observation statistics, as a ``predict`` policy.
 
     ``env_options`` (:class:`quadhover_env.EnvOptions`) are the options it was trained with; every
-    harness flies it with their ``"policy"`` ones (its ``action_history``; its ``frame_skip``, held by
-    :class:`quadhover_env.hold.ActionHold`): see :func:`quadhover_env.options.policy_options`.
+    harness flies it with their ``"policy"`` ones (its ``action_history`` and ``error_integral``; its
+    ``frame_skip``, held by :class:`quadhover_env.hold.ActionHold`): see :func:`quadhover_env.options.policy_options`.
     """
 
     def __init__(self, model, normalizer, name: str = "ppo", env_options: EnvOptions | None = None):
@@ -145,11 +145,12 @@ def load_sb3_policy(path: str | Path, normalizer_path: str | Path | None = None)
                         "(quadhover train saves it beside the model)")
     normalizer = load_normalizer(normalizer_path)  # vecnormalize.json if there (no pickle read), else the .pkl
     options = read_env_options(path)
-    if options is None:  # a bare SB3 file: its observation size says its action history
+    if options is None:  # a bare SB3 file: its observation size says its action history (and error integral)
         shape = model.observation_space.shape
         assert shape is not None  # a Box
-        size = int(np.prod(shape))
-        options = EnvOptions(action_history=max(size - N_OBS, 0) // N_ACTION)
+        extra = max(int(np.prod(shape)) - N_OBS, 0)
+        integral = extra % N_ACTION == N_INTEGRAL
+        options = EnvOptions(action_history=(extra - N_INTEGRAL * integral) // N_ACTION, error_integral=integral)
     return NormalizedSB3Policy(model, normalizer, name=path.stem, env_options=options)
 
 

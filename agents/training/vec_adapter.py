@@ -60,7 +60,7 @@ class QuadHoverSB3VecEnv(VecEnv):
             sequence of names / scenarios (see :func:`parse_scenarios`).
         n_envs: total number of envs, split evenly over the scenarios (at least one each).
         **vector_kwargs: passed to the ``QuadHoverVectorEnv`` (``vehicle``, ``randomize``,
-            ``action_history``, ``params``, ``substeps``, ``max_episode_steps``).
+            ``action_history``, ``error_integral``, ``params``, ``substeps``, ``max_episode_steps``).
 
     ``get_attr`` / ``env_method`` act on the one vector env that holds all envs, so their values are
     shared by all envs, except the per-env ``np_random``, ``scenario`` and ``max_episode_steps``;
