@@ -69,6 +69,7 @@ def env_options_cases() -> dict:
         "params": QuadParams(m=4.5),
         "randomize": Randomization.from_dict({"m": {"relative": (-0.1, 0.1)}, "delay_steps": (0, 2)}, name="mine"),
         "action_history": 3,
+        "error_integral": True,
         "frame_skip": 2,
         "reward_weights": RewardWeights(position_l1=4.0, position=0.0),
         "substeps": 2,

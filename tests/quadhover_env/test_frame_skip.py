@@ -103,12 +103,15 @@ def test_time_limit_and_render_fps_follow_frame_skip():
     assert list(venv.max_episode_steps) == [500, 750]
 
 
-def test_vector_copies_are_single_envs_with_frame_skip_in_both_autoreset_modes():
+@pytest.mark.parametrize("error_integral", [False, True])
+def test_vector_copies_are_single_envs_with_frame_skip_in_both_autoreset_modes(error_integral):
     k = 2
     scenarios = ["tilted", "hover", "gust"]
     for mode in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-        venv = QuadHoverVectorEnv(3, scenarios, frame_skip=k, autoreset_mode=mode, max_episode_steps=30)
-        singles = [gym.make("QuadHover-v0", scenario=s, frame_skip=k, max_episode_steps=30) for s in scenarios]
+        venv = QuadHoverVectorEnv(3, scenarios, frame_skip=k, autoreset_mode=mode, max_episode_steps=30,
+                                  error_integral=error_integral)
+        singles = [gym.make("QuadHover-v0", scenario=s, frame_skip=k, max_episode_steps=30,
+                            error_integral=error_integral) for s in scenarios]
         obs, _ = venv.reset(seed=5)
         for i, env in enumerate(singles):
             o, _ = env.reset(seed=5 + i)

@@ -26,7 +26,7 @@ def test_every_field_has_a_role_and_a_non_default_case(env_options_cases):
     for name in FIELDS:
         assert EnvOptions.role(name) in ROLES
         assert getattr(EnvOptions(**{name: env_options_cases[name]}), name) != getattr(EnvOptions(), name)
-    assert set(EnvOptions.fields_of("policy")) == {"action_history", "frame_skip"}
+    assert set(EnvOptions.fields_of("policy")) == {"action_history", "error_integral", "frame_skip"}
 
 
 @pytest.mark.parametrize("name", FIELDS)
@@ -88,6 +88,7 @@ def test_reward_shorthands_fold_into_reward_weights():
 @pytest.mark.parametrize("field, bad, message", [
     ("action_history", 101, r"action_history must be an int in \[0, 100\]"),
     ("frame_skip", 0, r"frame_skip must be an int in \[1, 100\]"),
+    ("error_integral", 1, "error_integral must be True or False"),
     ("substeps", 1.0, r"substeps must be an int in \[1, 1000\]"),
     ("scenario", "windy", "unknown scenario 'windy'"),
     ("vehicle", "racer", "unknown vehicle 'racer'"),
@@ -183,13 +184,13 @@ class _Trained:
 
 
 def test_rollout_flies_a_policy_with_its_own_policy_options():
-    trained = _Trained(action_history=2, frame_skip=2, vehicle="realistic")
-    assert policy_options(trained) == {"action_history": 2, "frame_skip": 2}
+    trained = _Trained(action_history=2, error_integral=True, frame_skip=2, vehicle="realistic")
+    assert policy_options(trained) == {"action_history": 2, "error_integral": True, "frame_skip": 2}
     seen = []
     inner = trained.predict
     trained.predict = lambda obs, *a, **k: (seen.append(np.shape(obs)), inner(obs, *a, **k))[1]
     traj = rollout(trained, "hover", [0, 1], max_steps=40)
-    assert seen[0] == (2, 12 + 4 * 2) and len(seen) == 20  # its observation layout, one decision per 2 periods
+    assert seen[0] == (2, 12 + 4 * 2 + 3) and len(seen) == 20  # its observation layout, one decision per 2 periods
     assert traj.states.shape[1] == 41  # recorded at 100 Hz
     held = rollout(PIDHoverPolicy(), "hover", [0, 1], max_steps=40, frame_skip=2)  # its vehicle is not imposed
     np.testing.assert_array_equal(traj.states, held.states)

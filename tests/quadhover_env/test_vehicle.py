@@ -259,13 +259,14 @@ def test_each_copy_draws_its_own_vehicle_within_the_ranges_reproducibly():
     assert sinfo["vehicle"]["m"] == v["m"][9] and sinfo["vehicle"]["delay_steps"] == v["delay_steps"][9]
 
 
-def test_randomized_realistic_vector_copy_equals_single_env():
-    kw = dict(vehicle="realistic", randomize="realistic", action_history=3)
+@pytest.mark.parametrize("error_integral", [False, True])
+def test_randomized_realistic_vector_copy_equals_single_env(error_integral):
+    kw = dict(vehicle="realistic", randomize="realistic", action_history=3, error_integral=error_integral)
     vec = QuadHoverVectorEnv(4, "turbulence", autoreset_mode="SameStep", **kw)
     single = QuadHoverEnv("turbulence", **kw)
     vobs, _ = vec.reset(seed=20)
     obs, _ = single.reset(seed=22)
-    assert vobs.shape == (4, 24) and np.array_equal(vobs[2], obs)
+    assert vobs.shape == (4, 24 + 3 * error_integral) and np.array_equal(vobs[2], obs)
     rng = np.random.default_rng(0)
     for _ in range(300):
         a = np.clip(-0.05 + 0.3 * rng.standard_normal((4, 4)), -1, 1).astype(np.float32)
@@ -387,6 +388,9 @@ def test_env_checker_passes_with_every_realism_option():
     from gymnasium.utils.env_checker import check_env
 
     env = gym.make("QuadHover-v0", scenario="turbulence", vehicle="realistic", randomize="realistic", action_history=2)
+    check_env(env.unwrapped, skip_render_check=True)
+    env = gym.make("QuadHover-v0", scenario="turbulence", vehicle="realistic", randomize="realistic", action_history=2,
+                   error_integral=True)
     check_env(env.unwrapped, skip_render_check=True)
 
 

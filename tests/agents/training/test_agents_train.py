@@ -127,6 +127,52 @@ def test_train_on_a_randomized_realistic_vehicle_with_action_history(tmp_path):
 
 
 @pytest.mark.slow
+def test_train_with_the_error_integral_saves_it_flies_it_and_resumes(tmp_path):
+    """--error-integral reaches the envs and env_options.json; the model is flown with it; a resume keeps it."""
+    from agents.training.policies import load_sb3_policy
+    from quadhover_env.rollout import rollout
+
+    out = tmp_path / "integral"
+    code = main(["train", "--scenario", "hover,gust", "--timesteps", "256", "--action-history", "1", "--error-integral",
+                 "--eval-freq", "128", "--n-eval-episodes", "1", "--checkpoint-freq", "128", "--out", str(out), *TINY])
+    assert code == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["error_integral"] is True
+    saved = json.loads((out / "env_options.json").read_text())["env_options"]
+    assert saved["error_integral"] is True and saved["action_history"] == 1
+    policy = load_sb3_policy(out / "model.zip")
+    assert policy.env_options == read_env_options(out) == read_env_options(out / "checkpoints")
+    assert policy.env_options.error_integral is True
+    assert policy.model.observation_space.shape == (12 + 4 + 3,)
+    seen = []
+    inner = policy.predict
+
+    def spy(obs, *args, **kwargs):
+        seen.append(np.array(obs))
+        return inner(obs, *args, **kwargs)
+
+    policy.predict = spy
+    traj = rollout(policy, "hover", [0, 1], max_steps=20, vehicle="realistic")  # with its integral by itself
+    assert traj.length.max() > 0 and seen[0].shape == (2, 19)
+    np.testing.assert_array_equal(seen[0][:, -3:], 0.0)  # an episode starts with a zero integral
+    assert np.abs(seen[-1][:, -1]).max() > 0
+
+    code = main(["train", "--resume", str(out), "--timesteps", "256", "--no-progress-bar", "--verbose", "0"])
+    assert code == 0
+    resumed = load_sb3_policy(out / "model.zip")
+    assert resumed.model.num_timesteps == 256 + 256 and resumed.env_options.error_integral is True
+    assert json.loads((out / "config.json").read_text())["error_integral"] is True
+
+    # a bare SB3 file (no env options beside it): its observation size says history 1 and the integral
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    for name in ("model.zip", "vecnormalize.pkl"):
+        (bare / name).write_bytes((out / name).read_bytes())
+    options = load_sb3_policy(bare / "model.zip").env_options
+    assert (options.action_history, options.error_integral) == (1, True)
+
+
+@pytest.mark.slow
 def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize

@@ -40,7 +40,8 @@ def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "r"
     argv = ["train", "--scenario", "hover,tilted", "--timesteps", "256", "--n-envs", "4", "--n-steps", "32",
             "--batch-size", "64", "--n-epochs", "1", "--net-arch", "8", "--eval-freq", "0", "--checkpoint-freq", "64",
-            "--vehicle", "realistic", "--randomize", "realistic", "--action-history", "2", "--frame-skip", "3",
+            "--vehicle", "realistic", "--randomize", "realistic", "--action-history", "2", "--error-integral",
+            "--frame-skip", "3",
             "--reward-weights", "tilt=1.5,action_rate=0.3", "--out", str(out), "--no-progress-bar", "--verbose", "0"]
     assert main(argv) == 0
     return out
@@ -50,11 +51,13 @@ def run(tmp_path_factory):
 def test_train_saves_its_env_options_beside_every_model_and_checkpoint(run):
     config = json.loads((run / "config.json").read_text())
     cfg = replace_flat(TrainConfig(), **{k: v for k, v in config.items() if k in (
-        "scenario", "n_envs", "vehicle", "randomize", "action_history", "frame_skip", "reward_weights")})
+        "scenario", "n_envs", "vehicle", "randomize", "action_history", "error_integral", "frame_skip",
+        "reward_weights")})
     expected = training_env_options(cfg)
     assert expected.scenario == ("hover", "hover", "tilted", "tilted")
     assert (expected.vehicle, expected.randomize.name, expected.action_history, expected.frame_skip) == \
         ("realistic", "realistic", 2, 3)
+    assert expected.error_integral is True and config["error_integral"] is True
     assert (expected.reward_weights.tilt, expected.reward_weights.action_rate) == (1.5, 0.3)
     checkpoints = sorted((run / "checkpoints").glob("*_steps.zip"))
     assert checkpoints
@@ -67,7 +70,7 @@ def test_train_saves_its_env_options_beside_every_model_and_checkpoint(run):
 @pytest.mark.slow
 def test_the_model_is_flown_with_its_policy_options_whatever_the_experiment(run):
     policy = load_sb3_policy(run / "model.zip")
-    assert policy_options(policy) == {"action_history": 2, "frame_skip": 3}
+    assert policy_options(policy) == {"action_history": 2, "error_integral": True, "frame_skip": 3}
     seen = []
     inner = policy.predict
 
@@ -77,7 +80,7 @@ def test_the_model_is_flown_with_its_policy_options_whatever_the_experiment(run)
 
     policy.predict = spy
     traj = rollout(policy, "gust", [0, 1], max_steps=30, vehicle="ideal")  # the experiment's vehicle
-    assert seen[0] == (2, 12 + 4 * 2) and len(seen) == 10  # its observation, one decision per 3 periods
+    assert seen[0] == (2, 12 + 4 * 2 + 3) and len(seen) == 10  # its observation, one decision per 3 periods
     assert traj.states.shape[1] == 31  # the scorecard's 100 Hz trajectory
     held = traj.actions[:, :3]
     assert (held == held[:, :1]).all()
