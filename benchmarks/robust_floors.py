@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import csv
 from collections import defaultdict
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -82,28 +83,50 @@ def versus_fuzzy(args) -> None:
     print("misses:", "none" if not misses else "; ".join(f"{p}: {', '.join(m)}" for p, m in misses))
 
 
-def versus_pid(args) -> None:
+@dataclass
+class PidFloors:
+    """Issue #19's floors of one policy on one grid, against PID (:func:`pid_floors`)."""
+
+    rows: list[tuple[str, dict[str, int], int, float, float, float]] = field(default_factory=list)
+    """Per perturbation: (name, crashes per scenario, PID's turbulence crashes, gust IAE / PID, effort / PID,
+    smoothness / PID)."""
+    totals: dict[str, int] = field(default_factory=dict)
+    ratios: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Gust IAE / PID's on the rows with gust episodes."""
+    effort: list[float] = field(default_factory=list)
+    smooth: list[float] = field(default_factory=list)
+    misses: list[tuple[str, list[str]]] = field(default_factory=list)
+
+    @property
+    def share(self) -> float:
+        """Share of the rows whose gust IAE is at most PID's."""
+        return float(np.mean(self.ratios <= 1.0)) if len(self.ratios) else float("nan")
+
+    @property
+    def met(self) -> bool:
+        return not self.misses
+
+
+def pid_floors(data, order, policy: str, pid: str = "pid", iae_share: float = 0.8, iae_cap: float = 1.25,
+               effort_limit: float = 2.0, noise_rows=("nominal", "noise", "vehicle=realistic")) -> PidFloors:
     """Issue #19's floors, against PID: 0 crashes on hover/gust/tilted in every row, turbulence crashes <= PID's;
-    gust IAE (median) <= PID's on >= 80 % of the rows and <= 1.25x PID's on every row; rotor effort and action
-    smoothness (median, hover) within 2x PID's on the rows with the realistic noise (``noise_rows``)."""
-    data, order = load(args.csv)
+    gust IAE (median) <= PID's on >= ``iae_share`` of the rows and <= ``iae_cap`` x PID's on every row; rotor
+    effort and action smoothness (median, hover) within ``effort_limit`` x PID's on the rows with the realistic
+    noise (``noise_rows``, prefixes). ``data``, ``order``: :func:`load` of a robustness CSV."""
     med = lambda key, m: float(np.nanmedian(data[key][m])) if data[key][m] else np.nan  # noqa: E731
     crashes = lambda key: int(np.nansum(data[key]["crashed"]))  # noqa: E731
-    misses, ratios, effort, smooth = [], [], [], []
-    totals = defaultdict(int)
-    print("| perturbation | crashes hover/gust/tilted/turb (PID turb) | gust IAE / PID | effort / PID "
-          "| smoothness / PID |")
-    print("|---|---|---:|---:|---:|")
+    out = PidFloors(totals=defaultdict(int))
+    ratios = []
     for pert in order:
-        r = {s: (pert, s, args.policy) for s in ("hover", "gust", "tilted", "turbulence")}
+        r = {s: (pert, s, policy) for s in ("hover", "gust", "tilted", "turbulence")}
         c = {s: crashes(k) for s, k in r.items()}
         for s, n in c.items():
-            totals[s] += n
-        pid_turb = crashes((pert, "turbulence", args.pid))
-        totals["pid_turbulence"] += pid_turb
-        ratio = med(r["gust"], "iae") / med((pert, "gust", args.pid), "iae")
-        eff = med(r["hover"], "control_effort") / med((pert, "hover", args.pid), "control_effort")
-        smo = med(r["hover"], "action_smoothness") / med((pert, "hover", args.pid), "action_smoothness")
+            out.totals[s] += n
+        pid_turb = crashes((pert, "turbulence", pid))
+        out.totals["pid_turbulence"] += pid_turb
+        ratio = med(r["gust"], "iae") / med((pert, "gust", pid), "iae")
+        eff = med(r["hover"], "control_effort") / med((pert, "hover", pid), "control_effort")
+        smo = med(r["hover"], "action_smoothness") / med((pert, "hover", pid), "action_smoothness")
         if np.isfinite(ratio):  # a row without gust episodes (dryden=...) has no ratio
             ratios.append(ratio)
         row_miss = []
@@ -111,33 +134,46 @@ def versus_pid(args) -> None:
             row_miss.append("crashes")
         if c["turbulence"] > pid_turb:
             row_miss.append("turbulence crashes > PID")
-        if ratio > args.iae_cap:
-            row_miss.append(f"gust IAE > {args.iae_cap}x PID")
-        if any(pert.startswith(p) for p in args.noise_rows) and np.isfinite(eff):
-            effort.append(eff)
-            smooth.append(smo)
-            if eff > args.effort_limit:
-                row_miss.append(f"effort > {args.effort_limit}x PID")
-            if smo > args.effort_limit:
-                row_miss.append(f"smoothness > {args.effort_limit}x PID")
+        if ratio > iae_cap:
+            row_miss.append(f"gust IAE > {iae_cap}x PID")
+        if any(pert.startswith(p) for p in noise_rows) and np.isfinite(eff):
+            out.effort.append(eff)
+            out.smooth.append(smo)
+            if eff > effort_limit:
+                row_miss.append(f"effort > {effort_limit}x PID")
+            if smo > effort_limit:
+                row_miss.append(f"smoothness > {effort_limit}x PID")
         if row_miss:
-            misses.append((pert, row_miss))
+            out.misses.append((pert, row_miss))
+        out.rows.append((pert, c, pid_turb, ratio, eff, smo))
+    out.ratios = np.array(ratios)
+    if out.share < iae_share:
+        out.misses.append(("grid", [f"gust IAE <= PID on only {100 * out.share:.0f} % of rows"]))
+    return out
+
+
+def versus_pid(args) -> None:
+    """Print :func:`pid_floors` row by row, then the totals and the misses."""
+    data, order = load(args.csv)
+    f = pid_floors(data, order, args.policy, args.pid, args.iae_share, args.iae_cap, args.effort_limit,
+                   args.noise_rows)
+    print("| perturbation | crashes hover/gust/tilted/turb (PID turb) | gust IAE / PID | effort / PID "
+          "| smoothness / PID |")
+    print("|---|---|---:|---:|---:|")
+    for pert, c, pid_turb, ratio, eff, smo in f.rows:
         print(f"| `{pert}` | {c['hover']}/{c['gust']}/{c['tilted']}/{c['turbulence']} ({pid_turb}) | {ratio:.2f} "
               f"| {eff:.2f} | {smo:.2f} |")
-    ratios = np.array(ratios)
-    share = float(np.mean(ratios <= 1.0))
+    ratios, t = f.ratios, f.totals
     print()
-    print(f"crashes: hover {totals['hover']}, gust {totals['gust']}, tilted {totals['tilted']}, turbulence "
-          f"{totals['turbulence']} (PID {totals['pid_turbulence']})")
-    print(f"gust IAE <= PID on {int((ratios <= 1.0).sum())}/{len(ratios)} rows ({100 * share:.0f} %; floor "
-          f"{100 * args.iae_share:.0f} %), > 1.25x on {int((ratios > args.iae_cap).sum())}; "
+    print(f"crashes: hover {t['hover']}, gust {t['gust']}, tilted {t['tilted']}, turbulence "
+          f"{t['turbulence']} (PID {t['pid_turbulence']})")
+    print(f"gust IAE <= PID on {int((ratios <= 1.0).sum())}/{len(ratios)} rows ({100 * f.share:.0f} %; floor "
+          f"{100 * args.iae_share:.0f} %), > {args.iae_cap}x on {int((ratios > args.iae_cap).sum())}; "
           f"worst {ratios.max():.2f}x, median {np.median(ratios):.2f}x")
-    if effort:
-        print(f"noise rows ({', '.join(args.noise_rows)}): effort / PID worst {max(effort):.2f}, "
-              f"smoothness / PID worst {max(smooth):.2f} (floor {args.effort_limit})")
-    if share < args.iae_share:
-        misses.append(("grid", [f"gust IAE <= PID on only {100 * share:.0f} % of rows"]))
-    print("misses:", "none" if not misses else "; ".join(f"{p}: {', '.join(m)}" for p, m in misses))
+    if f.effort:
+        print(f"noise rows ({', '.join(args.noise_rows)}): effort / PID worst {max(f.effort):.2f}, "
+              f"smoothness / PID worst {max(f.smooth):.2f} (floor {args.effort_limit})")
+    print("misses:", "none" if f.met else "; ".join(f"{p}: {', '.join(m)}" for p, m in f.misses))
 
 
 def main() -> None:

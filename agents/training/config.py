@@ -224,6 +224,10 @@ class TrainConfig:
     log_std_init: float = -1.0
     """Initial log standard deviation of the Gaussian policy, in action units (hover is -0.05 and
     [-1, 1] spans the motor range; SB3's default 0 flips the vehicle at once)."""
+    hover_start: bool = False
+    """PPO: start the policy at the vehicle's hover command (the action layer's bias set to the nominal
+    vehicle's hover action on every rotor, its weights scaled down), so the first rollouts hover instead of
+    sitting on the ground at half the motor range (a vehicle with thrust-to-weight 2 hovers at +0.41)."""
     norm_reward: bool = True
     """Also normalise rewards by VecNormalize (observations are always normalised)."""
     ppo: PPOOptions = field(default_factory=PPOOptions)

@@ -54,6 +54,7 @@ import csv
 import dataclasses
 import importlib.util
 import json
+import math
 import os
 import signal
 import sys
@@ -110,6 +111,8 @@ def validate(cfg: TrainConfig, source: str = "") -> tuple:
         raise ConfigError(f"{where}--n-steps x --n-envs must be >= 2 for PPO, got {cfg.ppo.n_steps} x {cfg.n_envs}")
     if cfg.resume and cfg.overwrite:
         raise ConfigError("--overwrite cannot be combined with --resume (a resumed run continues its own folder)")
+    if cfg.hover_start and cfg.algo != "ppo":
+        raise ConfigError(f"{where}--hover-start is for PPO (its Gaussian policy's mean), not --algo {cfg.algo}")
     return scenarios
 
 
@@ -208,6 +211,27 @@ def algo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     common = dict(learning_rate=cfg.learning_rate, gamma=cfg.gamma)
     group = cfg.ppo if cfg.algo == "ppo" else cfg.sac
     return dict(common, batch_size=cfg.batch_size, **dataclasses.asdict(group))
+
+
+HOVER_START_GAIN = 0.1
+"""``--hover-start`` scales the action layer's initial weights by this (SB3 draws them orthogonal with gain
+0.01 already): the initial policy is the hover command, barely moved by the observation."""
+
+
+def start_at_hover(model, vehicle: str) -> None:
+    """Set a new PPO model's action layer to output the nominal ``vehicle``'s hover action on every rotor."""
+    import torch
+
+    from quadhover_env.spaces import omega_to_action
+
+    from .policies import nominal_params
+
+    p = nominal_params(vehicle)
+    hover = float(omega_to_action(math.sqrt(p.m * p.g / (4.0 * p.b)), p.max_omega))
+    layer = model.policy.action_net
+    with torch.no_grad():
+        layer.bias.fill_(hover)
+        layer.weight.mul_(HOVER_START_GAIN)
 
 
 def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
@@ -361,6 +385,8 @@ def _train(cfg: TrainConfig, out: Path, resume: tuple[Path, Path] | None) -> int
         policy = ThrustMeanPolicy if cfg.algo == "ppo" else "MlpPolicy"  # PPO: the thrust-mean deterministic action
         model = algo_cls(policy, train_env, seed=cfg.seed, device=cfg.device, verbose=0,
                          policy_kwargs=policy_kwargs(cfg), **algo_kwargs(cfg))
+        if cfg.hover_start:
+            start_at_hover(model, cfg.vehicle)
     else:
         model_path, vn_path = resume
         try:

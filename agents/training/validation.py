@@ -165,6 +165,7 @@ TRAIN_RULES: dict[str, Rule] = {
     "net_arch": int_tuple(1),
     "activation": choice("tanh", "relu"),
     "log_std_init": number(-20, 5),
+    "hover_start": flag,
     "norm_reward": flag,
     "buffer_size": integer(1),
     "learning_starts": integer(0),

@@ -53,6 +53,11 @@ def test_cli_flies_the_new_policies_by_name(tmp_path):
     r = quadhover("evaluate", "--policy", "pretrained-robust", "--vehicle", "realistic", "--scenario", "tilted",
                   "--episodes", "1", "--out", str(tmp_path / "ev"))
     assert r.returncode == 0, r.stderr
+    r = quadhover("evaluate", "--policy", "pretrained-robust", "--vehicle", "crazyflie", "--scenario", "hover",
+                  "--episodes", "2", "--out", str(tmp_path / "cf"))
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "cf" / "config.json").read_text())["vehicle"] == "crazyflie"
+    assert [row["duration"] > 0 for row in json.loads((tmp_path / "cf" / "scorecard.json").read_text())] == [True] * 2
 
 
 @pytest.mark.slow

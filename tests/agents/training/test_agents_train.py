@@ -172,6 +172,31 @@ def test_train_with_the_error_integral_saves_it_flies_it_and_resumes(tmp_path):
     assert (options.action_history, options.error_integral) == (1, True)
 
 
+@pytest.mark.parametrize("vehicle", ["realistic", "crazyflie"])
+def test_hover_start_begins_at_the_vehicles_hover_command(tmp_path, vehicle):
+    """--hover-start: the new policy's mean action is the vehicle's hover action on every rotor, whatever it sees;
+    without it PPO starts at 0 (half the motor range: a vehicle with thrust-to-weight below 4 sits on the ground)."""
+    import torch
+
+    from agents.training.policies import load_sb3_policy, nominal_params
+    from quadhover_env.spaces import omega_to_action
+
+    p = nominal_params(vehicle)
+    hover = float(omega_to_action(np.sqrt(p.m * p.g / (4.0 * p.b)), p.max_omega))
+    means = {}
+    for flag in ("--hover-start", "--no-hover-start"):
+        out = tmp_path / flag
+        assert main(["train", "--scenario", "hover", "--vehicle", vehicle, "--timesteps", "64", "--learning-rate",
+                     "1e-12", "--eval-freq", "0", "--checkpoint-freq", "0", flag, "--out", str(out), *TINY]) == 0
+        policy = load_sb3_policy(out / "model.zip")
+        obs = torch.as_tensor(np.random.default_rng(0).normal(size=(50, 12)).astype(np.float32))
+        with torch.no_grad():
+            means[flag] = policy.model.policy.get_distribution(obs).distribution.mean.numpy()
+    np.testing.assert_allclose(means["--hover-start"], hover, atol=0.02)
+    assert np.abs(means["--no-hover-start"]).max() < 0.05 and abs(hover) > 0.4
+    assert json.loads((tmp_path / "--hover-start" / "config.json").read_text())["hover_start"] is True
+
+
 @pytest.mark.slow
 def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     from stable_baselines3 import PPO
@@ -218,6 +243,7 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     (["--randomize", "wild"], "unknown randomize 'wild'"),
     (["--randomize", "MISSING.json"], "cannot read"),
     (["--action-history", "-1"], "--action-history must be an integer in [0, 100], got -1"),
+    (["--algo", "sac", "--hover-start"], "--hover-start is for PPO"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     import zipfile

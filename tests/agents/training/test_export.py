@@ -22,6 +22,7 @@ import pytest
 from agents.cli import main
 from agents.training.export import c_source, onnx_model, policy_weights
 from agents.training.policies import make_policy
+from quadhover_env.options import policy_options
 from quadhover_env.rollout import rollout
 
 ort = pytest.importorskip("onnxruntime")
@@ -135,9 +136,11 @@ def test_recorded_observations_cover_both_deterministic_actions_and_the_action_h
     assert isinstance(cases["tiny-thrust-mean"][1].model.policy, ThrustMeanPolicy)
     # the train default: the export says to hold each action
     assert cases["tiny-thrust-mean"][1].env_options.frame_skip == 2
-    for name, k in (("pretrained", 0), ("pretrained-robust", 10), ("tiny-thrust-mean", 2)):
+    for name in ("pretrained", "pretrained-robust", "tiny-thrust-mean"):
+        options = policy_options(cases[name][1])
+        k = options["action_history"]
         obs = cases[name][2]
-        assert obs.shape == (1000, 12 + 4 * k)
+        assert obs.shape == (1000, 12 + 4 * k + 3 * options["error_integral"])
         assert np.unique(obs, axis=0).shape[0] == 1000
         if k:
             assert np.ptp(obs[:, 12:], axis=0).min() > 0.01  # the action history moves
@@ -207,10 +210,13 @@ def test_exports_say_their_layout_and_provenance(cases, export_dir):
     spec = cases["pretrained-robust"][0]
     model = onnx.load(str(export(spec, "onnx", export_dir)))
     meta = {p.key: p.value for p in model.metadata_props}
-    assert meta["observation_size"] == "52" and meta["action_history"] == "10" and meta["frame_skip"] == "1"
-    assert meta["deterministic_action"] == "mean"
+    options = policy_options(cases["pretrained-robust"][1])
+    size = 12 + 4 * options["action_history"] + 3 * options["error_integral"]
+    assert meta["observation_size"] == str(size) and meta["action_history"] == str(options["action_history"])
+    assert meta["frame_skip"] == str(options["frame_skip"])
+    assert meta["deterministic_action"] in ("mean", "thrust-mean")
     sha = hashlib.sha256((ROOT / "agents/pretrained/robust/ppo_quadhover_robust.zip").read_bytes()).hexdigest()
-    assert sha in meta["provenance"] and "--action-history 10" in meta["provenance"]
+    assert sha in meta["provenance"] and f"--action-history {options['action_history']}" in meta["provenance"]
     assert [i.name for i in model.graph.input] == ["observation"] and [o.name for o in model.graph.output] == ["action"]
 
     source = export(spec, "c", export_dir).read_text()

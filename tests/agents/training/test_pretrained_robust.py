@@ -33,11 +33,13 @@ def test_shipped_robust_files_are_small_and_match_their_provenance():
 def test_robust_policy_carries_its_env_options():
     policy = make_policy("pretrained-robust")
     prov = json.loads((ROBUST_DIR / "PROVENANCE.json").read_text())
-    assert policy_options(policy) == {"action_history": prov["config"]["action_history"], "error_integral": False,
-                                      "frame_skip": 1}
+    config = prov["config"]
+    assert policy_options(policy) == {"action_history": config["action_history"],
+                                      "error_integral": config.get("error_integral", False),
+                                      "frame_skip": config.get("frame_skip", 1)}
     assert policy.env_options == EnvOptions.from_json(
         json.loads((ROBUST_DIR / "env_options.json").read_text())["env_options"])  # the file shipped beside it
-    assert (policy.env_options.vehicle, policy.env_options.randomize.name) == ("realistic", "wide")
+    assert (policy.env_options.vehicle, policy.env_options.randomize.name) == (config["vehicle"], config["randomize"])
     for name in ("pid", "lqr", "fuzzy", "fuzzy-tuned", "fuzzy-cascade"):
         assert policy_options(make_policy(name)) == {}, name
     assert policy_options(make_policy("pretrained")) == {"action_history": 0, "error_integral": False, "frame_skip": 1}
@@ -70,3 +72,22 @@ def test_robust_policy_still_beats_the_paper_fuzzy_controller_on_the_ideal_gust(
     assert (robust["gust_peak_deviation"] < fuzzy["gust_peak_deviation"]).all()
     assert (robust["iae"] < fuzzy["iae"]).all()
     assert np.isfinite(robust["action_smoothness"]).all()
+
+
+def test_robust_policy_reproduces_its_recorded_flights_bit_for_bit():
+    """tests/data/robust_rollout.npz (tests/data/make_robust_rollout.py): the shipped policy's actions and the
+    true states of a short gust on the realistic vehicle and a hover on the Crazyflie, exactly."""
+    import importlib.util
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[2] / "data"
+    spec = importlib.util.spec_from_file_location("make_robust_rollout", data / "make_robust_rollout.py")
+    maker = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(maker)
+    recorded = np.load(data / "robust_rollout.npz")
+    assert str(recorded["model_sha256"]) == hashlib.sha256(ROBUST_MODEL.read_bytes()).hexdigest(), \
+        "the shipped model changed: re-record with python tests/data/make_robust_rollout.py"
+    for scenario, vehicle in maker.FLIGHTS:
+        actions, states = maker.fly(scenario, vehicle)
+        np.testing.assert_array_equal(actions, recorded[f"{scenario}_{vehicle}_actions"])
+        np.testing.assert_array_equal(states, recorded[f"{scenario}_{vehicle}_states"])
