@@ -39,12 +39,24 @@ _AERO_FIELDS = ("k_d", "k_z", "k_flap", "hub_height", "frame_drag_xy", "frame_dr
 _TRIM_FIELDS = tuple(f"trim_{kind}_{axis}" for kind in ("force", "torque") for axis in "xyz")
 FIELDS = ("m", "Ix", "Iy", "Iz", "b", "k", "d", "drag_xy", "drag_z", "motor_tau", "inertia", "k_d", "k_z", "k_flap",
           "hub_height", "delay_steps", "noise", "motor_tau_down", "rotor_radius", "frame_drag_xy", "frame_drag_z",
-          "k_h", *_TRIM_FIELDS, "thrust_to_weight", "rotor_inertia")
+          "k_h", *_TRIM_FIELDS, "thrust_to_weight", "rotor_inertia", "trim_roll", "trim_pitch")
 """Randomisable fields, in draw order (fields added later come last, so a distribution over the older
 ones draws as it did). ``thrust_to_weight`` sets the motor limit omega_max = sqrt(T/W m g / 4 b) from
-the drawn m and b; the ``trim_*`` fields (body-frame N and N.m) may be negative."""
+the drawn m and b; the ``trim_*`` fields (body-frame N and N.m) may be negative. ``trim_roll`` and
+``trim_pitch`` set the trim torque about body x (y) as a fraction (in (-1, 1)) of the drawn vehicle's
+largest torque about that axis (:func:`max_torques`), so one range fits airframes of any size."""
+_FRACTION_TRIMS = {"trim_roll": 0, "trim_pitch": 1}
 assert set(FIELDS) == {*_PARAM_FIELDS, *_AERO_FIELDS, *_TRIM_FIELDS, "inertia", "delay_steps", "noise",
-                       "thrust_to_weight"}
+                       "thrust_to_weight", *_FRACTION_TRIMS}
+
+
+def max_torques(rows: np.ndarray) -> np.ndarray:
+    """(R, 2) the largest roll and pitch torques of description rows (R, F), N.m: every rotor on one side at
+    ``omega_max``, the others stopped: d b omega_max^2 for the ``+`` layout, sqrt(2) d b omega_max^2 for ``x``
+    (all four rotors turn it, each at d / sqrt(2); :func:`quadhover_env.dynamics.mixer_matrix`)."""
+    arm = rows[:, _COLUMN["d"]] * np.where(rows[:, _COLUMN["layout"]] != 0.0, math.sqrt(2.0), 1.0)
+    torque = arm * rows[:, _COLUMN["b"]] * rows[:, _COLUMN["omega_max"]] ** 2
+    return np.stack([torque, torque], axis=1)
 
 
 def _real(value) -> bool:
@@ -95,7 +107,7 @@ def _parse_range(name: str, spec) -> Range:
         raise ValueError(f"randomize[{name!r}]: {e}") from None
 
 
-_SPECIAL_FIELDS = ("thrust_to_weight", "delay_steps", "inertia", "noise")
+_SPECIAL_FIELDS = ("thrust_to_weight", "delay_steps", "inertia", "noise", *_FRACTION_TRIMS)
 
 
 @functools.lru_cache(maxsize=256)
@@ -144,6 +156,10 @@ class Randomization:
                 if math.ceil(lo) > math.floor(hi) or lo < 0:
                     raise ValueError(f"randomize['delay_steps']: ({lo!r}, {hi!r}) holds no whole number of "
                                      "steps >= 0; e.g. (0, 3)")
+            elif key in _FRACTION_TRIMS:
+                if rng.relative or not -1.0 < rng.low <= rng.high < 1.0:
+                    raise ValueError(f"randomize[{key!r}] must be an absolute range of fractions of the vehicle's "
+                                     f"largest torque, inside (-1, 1), e.g. (-0.03, 0.03); got {rng!r}")
             elif key == "thrust_to_weight":
                 if rng.relative or rng.low < 1.0:
                     raise ValueError(f"randomize['thrust_to_weight'] must be an absolute range >= 1 (a vehicle below "
@@ -173,7 +189,7 @@ class Randomization:
 
     # ---- sampling ---------------------------------------------------------------------------
     def _bounds(self, key: str, rng: Range, base: Vehicle) -> tuple[float, float]:
-        if key in ("inertia", "noise", "thrust_to_weight"):
+        if key in ("inertia", "noise", "thrust_to_weight", *_FRACTION_TRIMS):
             return rng.bounds(1.0)
         if key in _PARAM_FIELDS:
             return rng.bounds(float(base.describe()[key]))
@@ -201,7 +217,7 @@ class Randomization:
         :attr:`min_thrust_to_weight`."""
         for key, rng in self.ranges:
             lo, hi = self._bounds(key, rng, base)
-            if lo < 0 and key not in ("delay_steps", *_TRIM_FIELDS):
+            if lo < 0 and key not in ("delay_steps", *_TRIM_FIELDS, *_FRACTION_TRIMS):
                 raise ValueError(f"randomize[{key!r}] reaches {lo!r} < 0 for this vehicle")
         worst = self.worst_thrust_to_weight(base)
         if worst < self.min_thrust_to_weight:
@@ -254,6 +270,12 @@ class Randomization:
         elif floating_limit is not None and np.any(floating_limit):
             rows = np.flatnonzero(floating_limit)
             out[rows, _COLUMN["omega_max"]] = np.sqrt(m[rows] * g[rows] / (4.0 * b[rows])) + 1000.0
+        fractions = [(c, _FRACTION_TRIMS[key], r) for c, (key, r) in enumerate(self.ranges) if key in _FRACTION_TRIMS]
+        if fractions:  # of the drawn vehicle's own largest torque
+            torque = max_torques(out)
+            for c, axis, r in fractions:
+                out[:, _COLUMN[("trim_torque_x", "trim_torque_y")[axis]]] = \
+                    (r.low + (r.high - r.low) * u[:, c]) * torque[:, axis]
         out[:, _COLUMN["min_thrust_to_weight"]] = np.minimum(base[:, _COLUMN["min_thrust_to_weight"]],
                                                              self.min_thrust_to_weight)
         return out
@@ -312,6 +334,25 @@ RANDOMIZATIONS: dict[str, Randomization] = {
         "trim_torque_z": (-0.04, 0.04),
         "thrust_to_weight": (1.5, 3.0),
     }, name="wide"),
+    "airframes": Randomization.from_dict({
+        "m": {"relative": (-0.2, 0.2)},
+        "inertia": {"relative": (-0.3, 0.3)},
+        "b": {"relative": (-0.1, 0.1)},
+        "k": {"relative": (-0.2, 0.2)},
+        "d": {"relative": (-0.05, 0.05)},
+        "drag_xy": {"relative": (-0.3, 0.3)},
+        "drag_z": {"relative": (-0.3, 0.3)},
+        "motor_tau": {"relative": (-0.4, 0.4)},
+        "motor_tau_down": {"relative": (-0.4, 0.4)},
+        "k_d": {"relative": (-0.5, 0.5)},
+        "frame_drag_xy": {"relative": (-0.5, 0.5)},
+        "frame_drag_z": {"relative": (-0.5, 0.5)},
+        "delay_steps": (0, 3),
+        "noise": (0.5, 2.0),
+        "thrust_to_weight": (1.5, 2.5),
+        "trim_roll": (-0.06, 0.06),
+        "trim_pitch": (-0.06, 0.06),
+    }, name="airframes"),
 }
 """Frozen distributions, around ``vehicle="realistic"`` (the noise scales the base vehicle's, so use
 them with a vehicle whose noise is not zero). ``realistic``: mass +-20 %, inertia x0.7-1.3, thrust
@@ -325,7 +366,12 @@ distribution of the robust policy: a margin beyond every vehicle row of the robu
 -25..+35 %, inertia x0.65-1.6, thrust coefficient -25..+10 %, thrust-to-weight 1.5-3, motor lag 0-120
 ms up and 0-250 ms down, delay 0-6 steps, sensor noise x0-2.5, rotor and frame drag 0-2x the
 realistic preset's, trims twice the ``realistic`` range), so the ideal vehicle's dynamics and every
-single perturbation of the grid lie inside it."""
+single perturbation of the grid lie inside it. ``airframes``: every range relative to the base vehicle's
+own numbers, so one distribution fits airframes of any size (training one policy on the realistic vehicle
+and the Crazyflie at once): mass +-20 %, inertia +-30 %, thrust coefficient +-10 %, drag torque +-20 %,
+arm +-5 %, linear, rotor and frame drags +-30 / 50 / 50 %, both motor constants +-40 %, delay 0-3 steps,
+sensor noise x0.5-2, thrust-to-weight 1.5-2.5, a trim torque up to +-6 % of the vehicle's largest roll
+and pitch torque (the ``trim_roll`` / ``trim_pitch`` fractions)."""
 
 
 def get_randomization(spec) -> Randomization | None:

@@ -74,6 +74,27 @@ def parse_vehicle(name: str) -> str:
     return name
 
 
+def parse_vehicles(spec: str) -> tuple[str, ...]:
+    """``quadhover train --vehicle``: one name of ``quadhover_env.VEHICLES`` or several, comma-separated (the envs
+    of each scenario split between them); ValueError naming the valid ones."""
+    names = tuple(name.strip() for name in str(spec).split(","))
+    for name in names:
+        parse_vehicle(name)
+    if len(set(names)) != len(names):
+        raise ValueError(f"--vehicle: {spec!r} names a vehicle twice")
+    return names
+
+
+def per_copy_vehicle_names(scenario: str, vehicle: str, n_envs: int) -> str | tuple[str, ...]:
+    """The vehicle of each of ``n_envs`` training envs: within each scenario's envs (:func:`per_copy_scenario_names`)
+    env j flies vehicle j mod (the number of vehicles); one vehicle: its name (every env flies it)."""
+    names = parse_vehicles(vehicle)
+    if len(names) == 1:
+        return names[0]
+    sizes = split_evenly(n_envs, len(parse_scenarios(scenario)))
+    return tuple(names[j % len(names)] for size in sizes for j in range(size))
+
+
 def parse_randomize(spec: str):
     """``--randomize``: ``none``, a name of ``quadhover_env.RANDOMIZATIONS`` or a JSON file of field -> range."""
     if spec.endswith(".json"):
@@ -179,7 +200,9 @@ class TrainConfig:
     n_envs: int = 20
     """Parallel envs, all stepped by one kernel call (a mix of scenarios); 20 = 4 per scenario for 'all'."""
     vehicle: str = "ideal"
-    """Vehicle flown in training: a name of quadhover_env.VEHICLES (ideal: the paper's; realistic; crazyflie)."""
+    """Vehicle flown in training: a name of quadhover_env.VEHICLES (ideal: the paper's; realistic; crazyflie), or
+    several comma-separated (realistic,crazyflie): the envs of each scenario split between them (each env flies its
+    own, randomised around it with --randomize), one policy for all."""
     randomize: str = "none"
     """Domain randomisation: none, a name (realistic, wide) or a JSON file {field: [low, high] |
     {"relative": [lo, hi]}}; every training episode draws its own vehicle."""
@@ -306,7 +329,7 @@ def training_env_options(cfg: TrainConfig, n_envs: int | None = None) -> EnvOpti
     weights. ValueError naming the option for a bad value."""
     return EnvOptions(
         scenario=per_copy_scenario_names(cfg.scenario, cfg.n_envs if n_envs is None else n_envs),
-        vehicle=parse_vehicle(cfg.vehicle),
+        vehicle=per_copy_vehicle_names(cfg.scenario, cfg.vehicle, cfg.n_envs if n_envs is None else n_envs),
         randomize=parse_randomize(cfg.randomize),
         action_history=cfg.action_history,
         error_integral=cfg.error_integral,

@@ -218,16 +218,26 @@ HOVER_START_GAIN = 0.1
 0.01 already): the initial policy is the hover command, barely moved by the observation."""
 
 
-def start_at_hover(model, vehicle: str) -> None:
-    """Set a new PPO model's action layer to output the nominal ``vehicle``'s hover action on every rotor."""
-    import torch
-
+def hover_action(vehicle: str) -> float:
+    """The action of the nominal ``vehicle``'s hover speed (the mean over several, comma-separated)."""
     from quadhover_env.spaces import omega_to_action
 
+    from .config import parse_vehicles
     from .policies import nominal_params
 
-    p = nominal_params(vehicle)
-    hover = float(omega_to_action(math.sqrt(p.m * p.g / (4.0 * p.b)), p.max_omega))
+    actions = []
+    for name in parse_vehicles(vehicle):
+        p = nominal_params(name)
+        actions.append(float(omega_to_action(math.sqrt(p.m * p.g / (4.0 * p.b)), p.max_omega)))
+    return sum(actions) / len(actions)
+
+
+def start_at_hover(model, vehicle: str) -> None:
+    """Set a new PPO model's action layer to output the nominal ``vehicle``'s hover action on every rotor (the
+    mean of their hover actions for several vehicles)."""
+    import torch
+
+    hover = hover_action(vehicle)
     layer = model.policy.action_net
     with torch.no_grad():
         layer.bias.fill_(hover)
@@ -249,10 +259,10 @@ def train_episode_steps(seconds: float, frame_skip: int = 1) -> int:
     return max(int(round(seconds / (DT * frame_skip))), 1)
 
 
-def adapter_keywords(cfg: TrainConfig) -> dict[str, Any]:
-    """The keywords of a run's training and evaluation adapters besides their scenarios and env count:
-    its :func:`~agents.training.config.training_env_options` (the time limit is set apart)."""
-    return {k: v for k, v in training_env_options(cfg).keywords().items() if k != "scenario"}
+def adapter_keywords(cfg: TrainConfig, n_envs: int | None = None) -> dict[str, Any]:
+    """The keywords of a run's adapter of ``n_envs`` envs (default ``cfg.n_envs``) besides its scenarios and env
+    count: its :func:`~agents.training.config.training_env_options` (the time limit is set apart)."""
+    return {k: v for k, v in training_env_options(cfg, n_envs).keywords().items() if k != "scenario"}
 
 
 def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | None):
@@ -276,8 +286,8 @@ def make_envs(cfg: TrainConfig, out: Path, start_steps: int, vn_path: Path | Non
             raise UserError(f"--resume: cannot load VecNormalize statistics {vn_path}: "
                             f"{type(e).__name__}: {e}") from None
         train_env.training = True
-    n_scen = len(parse_scenarios(cfg.scenario))
-    eval_adapter = QuadHoverSB3VecEnv(cfg.scenario, cfg.n_eval_episodes * n_scen, **opts)
+    n_eval = cfg.n_eval_episodes * len(parse_scenarios(cfg.scenario))
+    eval_adapter = QuadHoverSB3VecEnv(cfg.scenario, n_eval, **adapter_keywords(cfg, n_eval))
     eval_env = VecNormalize(VecMonitor(eval_adapter), training=False, norm_obs=True, norm_reward=False)
     return train_env, eval_env, eval_adapter
 

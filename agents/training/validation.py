@@ -23,7 +23,7 @@ from typing import Any
 
 from quadhover_env import SCENARIOS
 
-from .config import flatten, parse_randomize, parse_reward_weights, parse_scenarios, parse_vehicle
+from .config import flatten, parse_randomize, parse_reward_weights, parse_scenarios, parse_vehicle, parse_vehicles
 from .errors import ConfigError, UserError
 from .policies import check_policy_name
 
@@ -143,7 +143,7 @@ TRAIN_RULES: dict[str, Rule] = {
     "timesteps": integer(1),
     "seed": integer(0, SEED_MAX),
     "n_envs": integer(1, 100_000),
-    "vehicle": raises(parse_vehicle, "a vehicle name"),
+    "vehicle": raises(parse_vehicles, "a vehicle name or several, comma-separated"),
     "randomize": raises(parse_randomize, "none, a randomization name or a JSON file"),
     "action_history": integer(0, 100),
     "error_integral": flag,

@@ -259,11 +259,12 @@ def test_each_copy_draws_its_own_vehicle_within_the_ranges_reproducibly():
     assert sinfo["vehicle"]["m"] == v["m"][9] and sinfo["vehicle"]["delay_steps"] == v["delay_steps"][9]
 
 
-@pytest.mark.parametrize("name", ["realistic", "wide"])
+@pytest.mark.parametrize("name", ["realistic", "wide", "airframes"])
 @pytest.mark.parametrize("base", ["ideal", "realistic", "crazyflie"])
 def test_every_drawn_field_is_its_range_at_its_uniform(name, base):
     """Randomization.draw, field by field in closed form: low + (high - low) u from each row's own base value
     (relative) or the bounds (absolute); inertia and noise scale their columns; delay_steps is whole steps."""
+    from agents.experiments.perturbations import max_torque
     from quadhover_env.randomization import RANDOMIZATIONS, _COLUMN, _INERTIA_COLUMNS, _NOISE_COLUMNS
 
     dist = RANDOMIZATIONS[name]
@@ -279,6 +280,11 @@ def test_every_drawn_field_is_its_range_at_its_uniform(name, base):
         elif key == "delay_steps":
             assert set(np.unique(out[:, P.delay_steps])) <= set(range(math.ceil(r.low), math.floor(r.high) + 1))
             np.testing.assert_array_equal(out[:, P.delay_steps], np.floor(r.low + u[:, c] * (r.high - r.low + 1)))
+        elif key in ("trim_roll", "trim_pitch"):  # of each drawn vehicle's largest torque about that axis
+            axis = ("trim_roll", "trim_pitch").index(key)
+            largest = [max_torque(Vehicle.from_description(row).params, axis) for row in out]
+            np.testing.assert_allclose(out[:, P.trim_torque_x + axis], (r.low + (r.high - r.low) * u[:, c]) * largest,
+                                       rtol=1e-12, err_msg=key)
         elif key in ("inertia", "noise"):
             cols = _INERTIA_COLUMNS if key == "inertia" else _NOISE_COLUMNS
             lo, hi = r.bounds(1.0)
@@ -317,7 +323,27 @@ def test_vehicle_redrawn_at_each_reset_and_recorded_in_info():
     assert env.reset(seed=3)[1]["vehicle"]["m"] == env.reset(seed=3)[1]["vehicle"]["m"]
 
 
+def test_one_airframe_relative_randomization_fits_a_4_kg_vehicle_and_a_32_g_one():
+    """``airframes`` draws around each copy's own vehicle: the Crazyflie's trims in mN.m, the realistic one's in N.m,
+    each within 6 % of its own largest torque; its motors within 40 % of its own constants."""
+    from agents.experiments.perturbations import max_torque
+
+    env = QuadHoverVectorEnv(40, "hover", vehicle=["realistic", "crazyflie"] * 20, randomize="airframes")
+    _, info = env.reset(seed=1)
+    v = info["vehicle"]
+    for j, name in ((0, "realistic"), (1, "crazyflie")):
+        base = VEHICLES[name].params
+        rows = [Vehicle.from_description(env.sim.description[i]) for i in range(j, 40, 2)]
+        fractions = [r.trim_torque[0] / max_torque(r.params, 0) for r in rows]
+        assert max(map(abs, fractions)) <= 0.06 and np.ptp(fractions) > 0.05
+        taus = v["motor_tau"][j::2] / base.motor_tau
+        assert taus.min() >= 0.6 - 1e-12 and taus.max() <= 1.4 + 1e-12
+    assert np.abs(v["trim_torque_x"][1::2]).max() < 1e-3 < np.abs(v["trim_torque_x"][0::2]).max()
+
+
 @pytest.mark.parametrize("spec, match", [
+    ({"trim_roll": {"relative": (-0.1, 0.1)}}, "fractions of the vehicle's largest torque"),
+    ({"trim_pitch": (-0.5, 1.0)}, r"inside \(-1, 1\)"),
     ({"mass": (1, 2)}, "unknown field 'mass'"),
     ({"m": (5.0, 4.0)}, "inverted"),
     ({"m": ()}, "empty range"),

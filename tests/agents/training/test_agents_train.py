@@ -197,6 +197,25 @@ def test_hover_start_begins_at_the_vehicles_hover_command(tmp_path, vehicle):
     assert json.loads((tmp_path / "--hover-start" / "config.json").read_text())["hover_start"] is True
 
 
+def test_one_policy_trains_on_two_airframes(tmp_path):
+    """--vehicle realistic,crazyflie: within each scenario's envs the two alternate (training and evaluation), each
+    randomised around itself; the run's env options name both; --hover-start starts at the mean hover action."""
+    from agents.training.policies import load_sb3_policy
+    from agents.training.train import hover_action
+
+    out = tmp_path / "two"
+    assert main(["train", "--scenario", "hover,gust", "--vehicle", "realistic,crazyflie", "--randomize", "airframes",
+                 "--hover-start", "--timesteps", "64", "--eval-freq", "64", "--n-eval-episodes", "2",
+                 "--checkpoint-freq", "0", "--out", str(out), *TINY]) == 0
+    options = read_env_options(out)
+    assert options.vehicle == ("realistic", "crazyflie") * 2 and options.randomize.name == "airframes"
+    assert options.scenario == ("hover", "hover", "gust", "gust")
+    assert hover_action("realistic,crazyflie") == pytest.approx((hover_action("realistic")
+                                                                 + hover_action("crazyflie")) / 2)
+    policy = load_sb3_policy(out / "model.zip")
+    assert policy.env_options.vehicle == options.vehicle
+
+
 @pytest.mark.slow
 def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     from stable_baselines3 import PPO
@@ -244,6 +263,8 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     (["--randomize", "MISSING.json"], "cannot read"),
     (["--action-history", "-1"], "--action-history must be an integer in [0, 100], got -1"),
     (["--algo", "sac", "--hover-start"], "--hover-start is for PPO"),
+    (["--vehicle", "realistic,realistic"], "names a vehicle twice"),
+    (["--vehicle", "realistic,shiny"], "unknown vehicle 'shiny'"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     import zipfile
