@@ -36,16 +36,24 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--window", type=float, default=5.0, help="the last this many seconds of the 20 s episode")
+    ap.add_argument("--json", default="", help="also write {policy: mean offset, m} to this file")
     args = ap.parse_args()
     from agents.training.policies import make_policy, nominal_params
 
     params = nominal_params(args.vehicle)
+    means = {}
     for name in args.policies:
         policy = make_policy(name, params)
         absolute, signed = hover_offsets(policy, args.vehicle, range(args.seed, args.seed + args.episodes),
                                          args.window)
         print(f"{name}: hover offset mean {100 * absolute.mean():.2f} cm, worst {100 * absolute.max():.2f} cm, "
               f"signed mean {100 * np.nanmean(signed):+.2f} cm ({args.episodes} episodes, last {args.window:g} s)")
+        means[name] = float(absolute.mean())
+    if args.json:
+        import json
+
+        with open(args.json, "w") as f:
+            json.dump(means, f)
 
 
 if __name__ == "__main__":

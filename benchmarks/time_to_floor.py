@@ -6,9 +6,9 @@
 Everything after ``--`` goes to ``quadhover train`` (with ``--seed S --checkpoint-freq F --out OUT/seed_S``
 added). Per seed:
 
-1. the training runs alone, in a child process; the clock starts just before it is launched, so
-   interpreter start-up, imports and numba compilation count;
-2. after it has ended (nothing else runs beside it), every checkpoint and the final model are scored:
+1. the training runs alone, in a child process (the seeds one after the other, nothing else running); the
+   clock starts just before it is launched, so interpreter start-up, imports and numba compilation count;
+2. once every seed has trained, every checkpoint and final model is scored (``--jobs`` seeds at a time):
    one ``quadhover robustness --vehicle V --policies <checkpoints> pid`` run on the default grid, and
    the steady hover offset (``benchmarks/hover_offset.py``: mean |altitude error| over the last 5 s of
    ``hover``, 20 episodes, nominal vehicle);
@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from hover_offset import hover_offsets  # noqa: E402
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
 from robust_floors import load, pid_floors  # noqa: E402
 
 _STEPS = re.compile(r"^rl_model_(\d+)_steps\.zip$")
@@ -70,22 +70,16 @@ def checkpoints(run: Path, start: float) -> list[tuple[int, float, Path]]:
     return sorted(found)
 
 
-def score(run: Path, models: list[Path], vehicle: str, offset_episodes: int) -> tuple[Path, dict[str, float]]:
-    """The robustness CSV of ``models`` and PID, and each model's mean hover offset (m)."""
-    out = run / "robustness"
-    cmd = ["quadhover", "robustness", "--vehicle", vehicle, "--policies", *map(str, models), "pid", "--out", str(out),
-           "--no-plots", "--overwrite"]
-    with open(run / "robustness.log", "w") as log:
-        if subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, check=False).returncode != 0:
-            raise SystemExit(f"time_to_floor: robustness failed (see {run / 'robustness.log'})")
-    from agents.training.policies import make_policy, nominal_params
-
-    params = nominal_params(vehicle)
-    offsets = {}
-    for m in models:
-        absolute, _ = hover_offsets(make_policy(str(m), params), vehicle, range(offset_episodes), 5.0)
-        offsets[str(m)] = float(absolute.mean())
-    return out / "robustness.csv", offsets
+def score(run: Path, models: list[Path], vehicle: str, offset_episodes: int) -> subprocess.Popen:
+    """Start scoring ``models`` (a child process): their robustness CSV with PID's (``run/robustness``), then
+    each one's mean hover offset, m (``run/offsets.json``, by ``benchmarks/hover_offset.py``)."""
+    names = " ".join(map(str, models))
+    robustness = f"quadhover robustness --vehicle {vehicle} --policies {names} pid --out {run / 'robustness'} " \
+                 "--no-plots --overwrite"
+    offsets = f"{sys.executable} {HERE / 'hover_offset.py'} {names} --vehicle {vehicle} --episodes " \
+              f"{offset_episodes} --json {run / 'offsets.json'}"
+    log = open(run / "robustness.log", "w")
+    return subprocess.Popen(["bash", "-c", f"{robustness} && {offsets}"], stdout=log, stderr=subprocess.STDOUT)
 
 
 def main() -> None:
@@ -98,6 +92,7 @@ def main() -> None:
     ap.add_argument("--vehicle", default="realistic", help="the grid's base vehicle")
     ap.add_argument("--offset", type=float, default=0.01, help="the hover-offset floor, m")
     ap.add_argument("--offset-episodes", type=int, default=20)
+    ap.add_argument("--jobs", type=int, default=2, help="seeds scored at once, after all have trained")
     args = ap.parse_args(argv[:split])
     train_args = argv[split + 1:]
     out = Path(args.out)
@@ -105,12 +100,28 @@ def main() -> None:
     (out / "command.txt").write_text(" ".join(["quadhover", "train", *train_args]) + "\n")
     print(f"train: quadhover train {' '.join(train_args)}\nCPU: {_cpu()}, load {os.getloadavg()[0]:.2f}\n")
     first = {"crash floors": [], "all floors": []}
-    for seed in map(int, args.seeds.split(",")):
+    seeds = [int(x) for x in args.seeds.split(",")]
+    trained = {}
+    for seed in seeds:  # one training at a time, nothing else running
         run = out / f"seed_{seed}"
         start, wall = train(seed, run, train_args, args.checkpoint_freq)
-        found = checkpoints(run, start)
-        csv, offsets = score(run, [p for _, _, p in found], args.vehicle, args.offset_episodes)
-        data, order = load(csv)
+        trained[seed] = (run, wall, checkpoints(run, start))
+        print(f"seed {seed}: trained in {wall:.0f} s (process)", flush=True)
+    pending = list(seeds)
+    running: list[tuple[int, subprocess.Popen]] = []
+    while pending or running:
+        while pending and len(running) < args.jobs:
+            seed = pending.pop(0)
+            run, _, found = trained[seed]
+            running.append((seed, score(run, [p for _, _, p in found], args.vehicle, args.offset_episodes)))
+        seed, proc = running.pop(0)
+        if proc.wait() != 0:
+            raise SystemExit(f"time_to_floor: scoring seed {seed} failed (see {trained[seed][0] / 'robustness.log'})")
+    print()
+    for seed in seeds:
+        run, wall, found = trained[seed]
+        data, order = load(run / "robustness" / "robustness.csv")
+        offsets = json.loads((run / "offsets.json").read_text())
         print(f"### seed {seed} (training process {wall:.0f} s)\n")
         print("| steps | s from launch | crashes hover+gust+tilted / turbulence (PID) | gust IAE <= PID | "
               "worst IAE / PID | hover offset (cm) | floors missed |")

@@ -33,11 +33,11 @@ import numpy as np
 from quadhover_env.spaces import INTEGRAL_LIMIT
 
 from .errors import UserError
-from .policies import BUILTIN, PRETRAINED_MODEL, ROBUST_DIR, ROBUST_MODEL, NormalizedSB3Policy, check_policy_name
+from .policies import BUILTIN, PRETRAINED_DIR, SHIPPED_MODELS, NormalizedSB3Policy, check_policy_name
 
 FORMATS = ("onnx", "c")
 """``--format`` choices."""
-NEURAL = ("pretrained", "pretrained-robust")
+NEURAL = ("pretrained", "pretrained-robust", "pretrained-crazyflie")
 """Built-in policy names that are trained SB3 models (the others are classical controllers)."""
 C_FUNCTION = "quadhover_policy"
 """Name of the exported C function."""
@@ -51,7 +51,7 @@ class ExportConfig:
     """Export a trained PPO policy (normaliser, actor network, deterministic action) as ONNX or C."""
 
     policy: str = "pretrained"
-    """pretrained | pretrained-robust | path to a PPO model .zip (vecnormalize.pkl beside it)."""
+    """pretrained | pretrained-robust | pretrained-crazyflie | path to a PPO model .zip (vecnormalize.pkl beside it)."""
     format: str = field(default="onnx", metadata={"choices": FORMATS})
     """onnx (one model, batch input) or c (one C99 source file, only <math.h>)."""
     out: str = ""
@@ -113,10 +113,9 @@ def model_files(name: str) -> tuple[Path, Path, str]:
     """(model .zip, normaliser .pkl, shown name) of ``--policy``, as :func:`agents.policies.make_policy` reads them."""
     from .checkpoints import vecnormalize_path_for
 
-    if name == "pretrained":
-        return PRETRAINED_MODEL, vecnormalize_path_for(PRETRAINED_MODEL), f"agents/pretrained/{PRETRAINED_MODEL.name}"
-    if name == "pretrained-robust":
-        return ROBUST_MODEL, ROBUST_DIR / "vecnormalize.pkl", "agents/pretrained/robust/" + ROBUST_MODEL.name
+    if name in SHIPPED_MODELS:
+        model, normalizer = SHIPPED_MODELS[name]
+        return model, normalizer, model.relative_to(PRETRAINED_DIR.parent.parent).as_posix()
     return Path(name), vecnormalize_path_for(name), name
 
 

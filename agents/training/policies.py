@@ -1,6 +1,7 @@
 """Policies by name for ``quadhover evaluate`` / ``compare`` / ``robustness``.
 
-Names: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, or PATH.zip.
+Names: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, pretrained-crazyflie,
+or PATH.zip.
 
 Every entry returns an object with SB3's ``predict``, so one harness scores them all. A trained SB3
 model is wrapped with the observation normaliser it was trained with (``vecnormalize.pkl`` beside
@@ -35,6 +36,14 @@ PRETRAINED_DIR = Path(__file__).parent.parent / "pretrained"
 PRETRAINED_MODEL = PRETRAINED_DIR / "ppo_quadhover.zip"
 ROBUST_DIR = PRETRAINED_DIR / "robust"
 ROBUST_MODEL = ROBUST_DIR / "ppo_quadhover_robust.zip"
+CRAZYFLIE_DIR = PRETRAINED_DIR / "crazyflie"
+CRAZYFLIE_MODEL = CRAZYFLIE_DIR / "ppo_quadhover_crazyflie.zip"
+SHIPPED_MODELS: dict[str, tuple[Path, Path]] = {
+    "pretrained": (PRETRAINED_MODEL, PRETRAINED_DIR / "vecnormalize.pkl"),
+    "pretrained-robust": (ROBUST_MODEL, ROBUST_DIR / "vecnormalize.pkl"),
+    "pretrained-crazyflie": (CRAZYFLIE_MODEL, CRAZYFLIE_DIR / "vecnormalize.pkl"),
+}
+"""The trained policies shipped in the package: name -> (model .zip, its normaliser)."""
 
 
 # the baselines are imported when first flown: their numba kernels take ~0.5 s to load
@@ -69,10 +78,14 @@ def _pretrained(params: QuadParams):
     return load_sb3_policy(PRETRAINED_MODEL)
 
 
-def _pretrained_robust(params: QuadParams):
-    policy = load_sb3_policy(ROBUST_MODEL, ROBUST_DIR / "vecnormalize.pkl")
-    policy.name = "pretrained-robust"
-    return policy
+def _shipped(name: str) -> Callable[[QuadParams], object]:
+    def make(params: QuadParams):
+        model, normalizer = SHIPPED_MODELS[name]
+        policy = load_sb3_policy(model, normalizer)
+        policy.name = name
+        return policy
+
+    return make
 
 
 BUILTIN: dict[str, Callable[[QuadParams], object]] = {
@@ -82,7 +95,8 @@ BUILTIN: dict[str, Callable[[QuadParams], object]] = {
     "pid": _pid,
     "lqr": _lqr,
     "pretrained": _pretrained,
-    "pretrained-robust": _pretrained_robust,
+    "pretrained-robust": _shipped("pretrained-robust"),
+    "pretrained-crazyflie": _shipped("pretrained-crazyflie"),
 }
 """Policy names accepted by the CLI (besides a path to a model .zip)."""
 

@@ -64,6 +64,9 @@ def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: 
     for src, dst in ((run / "best_model.zip", model), (run / "best_vecnormalize.pkl", normaliser)):
         atomic_write(dst, functools.partial(shutil.copyfile, src))
         dst.chmod(0o644)  # package data: readable by every user
+    if (run / "env_options.json").is_file():  # the options it was trained with, read beside the model
+        atomic_write(dest / "env_options.json", functools.partial(shutil.copyfile, run / "env_options.json"))
+        (dest / "env_options.json").chmod(0o644)
     with open(normaliser, "rb") as f:  # the same statistics without a pickle, read in preference by make_policy
         json_twin = save_normalizer_json(pickle.load(f), json_path_for(normaliser))
     json_twin.chmod(0o644)

@@ -76,7 +76,8 @@ def test_reproduce_smoke(tmp_path):
     "args, message",
     [
         (["evaluate", "--policy", "dqn"],
-         "unknown policy 'dqn'; valid: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust"),
+         "unknown policy 'dqn'; valid: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, "
+         "pretrained-crazyflie"),
         (["evaluate", "--scenario", "storm"], "unknown scenario 'storm'; valid names: hover, gust"),
         (["evaluate", "--policy", "missing.zip"], "model file not found: missing.zip"),
         (["evaluate", "--episodes", "0"], "--episodes must be an integer >= 1, got 0"),

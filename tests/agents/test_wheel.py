@@ -21,13 +21,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = ("pretrained", "pretrained-robust")
+SHIPPED = ("pretrained", "pretrained-robust", "pretrained-crazyflie")
 """The trained models shipped in agents/pretrained/ (policy names of agents.policies)."""
 DATA_FILES = (
     "agents/pretrained/ppo_quadhover.zip", "agents/pretrained/vecnormalize.pkl",
     "agents/pretrained/PROVENANCE.json",
     "agents/pretrained/robust/ppo_quadhover_robust.zip", "agents/pretrained/robust/vecnormalize.pkl",
     "agents/pretrained/robust/PROVENANCE.json",
+    "agents/pretrained/crazyflie/ppo_quadhover_crazyflie.zip", "agents/pretrained/crazyflie/vecnormalize.pkl",
+    "agents/pretrained/crazyflie/PROVENANCE.json", "agents/pretrained/crazyflie/randomization.json",
     "agents/hyperparams/ppo.yml", "agents/hyperparams/sac.yml", "agents/hyperparams/td3.yml",
 )
 IGNORED = shutil.ignore_patterns(".git", ".venv*", "runs", "build", "dist", "*.egg-info", "__pycache__",
@@ -113,7 +115,7 @@ def test_non_editable_install_flies_every_shipped_policy(dists, tmp_path):
     files, names = where.splitlines()
     for file in files.split():
         assert Path(file).resolve().is_relative_to(site.resolve()), f"imported from outside the venv: {file}"
-    assert names == str(["ppo_quadhover", "pretrained-robust"])
+    assert names == str(["ppo_quadhover", "pretrained-robust", "pretrained-crazyflie"])
 
     quadhover = str(venv / "bin" / "quadhover")
     res = _run([quadhover, "compare", "--episodes", "1", "--policies", *SHIPPED, "pid", "--scenarios", "gust",

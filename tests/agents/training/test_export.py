@@ -80,6 +80,7 @@ def cases(tmp_path_factory) -> dict[str, tuple[str, object, np.ndarray]]:
     out = {}
     for name, spec, vehicle in (("pretrained", "pretrained", "ideal"),
                                 ("pretrained-robust", "pretrained-robust", "realistic"),
+                                ("pretrained-crazyflie", "pretrained-crazyflie", "crazyflie"),
                                 ("tiny-thrust-mean", str(run / "model.zip"), "ideal")):
         policy = make_policy(spec)
         out[name] = (spec, policy, recorded_observations(policy, vehicle))
@@ -126,7 +127,7 @@ def expected(policy, obs: np.ndarray) -> np.ndarray:
     return np.asarray(actions, dtype=np.float32)
 
 
-POLICIES = ("pretrained", "pretrained-robust", "tiny-thrust-mean")
+POLICIES = ("pretrained", "pretrained-robust", "pretrained-crazyflie", "tiny-thrust-mean")
 
 
 def test_recorded_observations_cover_both_deterministic_actions_and_the_action_history(cases):
@@ -136,7 +137,7 @@ def test_recorded_observations_cover_both_deterministic_actions_and_the_action_h
     assert isinstance(cases["tiny-thrust-mean"][1].model.policy, ThrustMeanPolicy)
     # the train default: the export says to hold each action
     assert cases["tiny-thrust-mean"][1].env_options.frame_skip == 2
-    for name in ("pretrained", "pretrained-robust", "tiny-thrust-mean"):
+    for name in ("pretrained", "pretrained-robust", "pretrained-crazyflie", "tiny-thrust-mean"):
         options = policy_options(cases[name][1])
         k = options["action_history"]
         obs = cases[name][2]
