@@ -343,17 +343,17 @@ RANDOMIZATIONS: dict[str, Randomization] = {
         "drag_xy": {"relative": (-0.3, 0.3)},
         "drag_z": {"relative": (-0.3, 0.3)},
         "motor_tau": (0.015, 0.12),
-        "motor_tau_down": (0.03, 0.2),
+        "motor_tau_down": (0.04, 0.2),
         "k_d": {"relative": (-0.5, 0.5)},
         "hub_height": (0.0, 0.03),
         "frame_drag_xy": {"relative": (-0.5, 0.5)},
         "frame_drag_z": {"relative": (-0.5, 0.5)},
-        "delay_steps": (0, 6),
+        "delay_steps": (1, 6),
         "noise": (0.5, 2.0),
         "trim_force_x": (-1.0, 1.0),
         "trim_force_y": (-1.0, 1.0),
-        "trim_roll": (-0.12, 0.12),
-        "trim_pitch": (-0.12, 0.12),
+        "trim_torque_x": (-0.2, 0.2),
+        "trim_torque_y": (-0.2, 0.2),
         "trim_torque_z": (-0.02, 0.02),
         "thrust_to_weight": (1.5, 2.5),
     }, name="robust"),
@@ -389,11 +389,10 @@ distribution of the robust policy: a margin beyond every vehicle row of the robu
 -25..+35 %, inertia x0.65-1.6, thrust coefficient -25..+10 %, thrust-to-weight 1.5-3, motor lag 0-120
 ms up and 0-250 ms down, delay 0-6 steps, sensor noise x0-2.5, rotor and frame drag 0-2x the
 realistic preset's, trims twice the ``realistic`` range), so the ideal vehicle's dynamics and every
-single perturbation of the grid lie inside it. ``robust``: the ``realistic`` distribution with each
-family the robustness grid varies widened to just past the grid's levels, the rest left as they are (mass
-+-25 %, inertia x0.65-1.6, thrust coefficient -25..+10 %, thrust-to-weight 1.5-2.5, spin-up 15-120 ms,
-spin-down 30-200 ms, delay 0-6 steps, a trim torque up to +-12 % of the vehicle's largest roll and pitch
-torque). ``airframes``: every range relative to the base vehicle's
+single perturbation of the grid lie inside it. ``robust``: the robust policy's training distribution, the
+``realistic`` one with the families the robustness grid varies in the vehicle widened to cover its levels,
+the rest (noise, trims, rotor and frame drag) left as they are: mass +-25 %, inertia x0.65-1.6, thrust
+coefficient -25..+10 %, thrust-to-weight 1.5-2.5, spin-up 15-120 ms, spin-down 40-200 ms, delay 1-6 steps. ``airframes``: every range relative to the base vehicle's
 own numbers, so one distribution fits airframes of any size (training one policy on the realistic vehicle
 and the Crazyflie at once): mass +-20 %, inertia +-30 %, thrust coefficient +-10 %, drag torque +-20 %,
 arm +-5 %, linear, rotor and frame drags +-30 / 50 / 50 %, both motor constants +-40 %, delay 0-3 steps,
