@@ -55,13 +55,17 @@ def _wall_time(log: Path | None) -> float | None:
     return float(m.group(1)) if m else None
 
 
-def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: str = "") -> dict:
+def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: str = "", final: bool = False) -> dict:
+    """Copy the run's best model (``final``: its final ``model.zip``) and normaliser into ``dest``, with
+    ``env_options.json``, the normaliser's JSON twin and PROVENANCE.json."""
     from stable_baselines3 import PPO  # torch: only when a model is shipped
 
     config = json.loads((run / "config.json").read_text())
     dest.mkdir(parents=True, exist_ok=True)
     model, normaliser = dest / model_name, dest / "vecnormalize.pkl"
-    for src, dst in ((run / "best_model.zip", model), (run / "best_vecnormalize.pkl", normaliser)):
+    prefix = "" if final else "best_"
+    src_model, src_normaliser = run / f"{prefix}model.zip", run / f"{prefix}vecnormalize.pkl"
+    for src, dst in ((src_model, model), (src_normaliser, normaliser)):
         atomic_write(dst, functools.partial(shutil.copyfile, src))
         dst.chmod(0o644)  # package data: readable by every user
     if (run / "env_options.json").is_file():  # the options it was trained with, read beside the model
@@ -80,8 +84,9 @@ def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: 
     steps = int(PPO.load(model, device="cpu").num_timesteps)
     prov = {
         "command": train_command(config),
-        "files": {model.name: f"{run}/best_model.zip (the best training evaluation, at {steps:,} steps)",
-                  normaliser.name: f"{run}/best_vecnormalize.pkl (the normaliser saved with it)"},
+        "files": {model.name: f"{src_model} (" + ("the run's final model" if final else "the best training evaluation")
+                  + f", at {steps:,} steps)",
+                  normaliser.name: f"{src_normaliser} (the normaliser saved with it)"},
         "sha256": {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in (model, normaliser)},
         "seed": config["seed"],
         "timesteps": steps,
@@ -90,7 +95,8 @@ def ship(run: Path, dest: Path, model_name: str, log: Path | None = None, note: 
         "wall_time_s": _wall_time(log),
         "library_versions": versions,
         "config": config,
-        "selection": "best_model = fewest crashes, then highest mean reward, over the training evaluations every "
+        "selection": "the run's final model" if final else
+                     "best_model = fewest crashes, then highest mean reward, over the training evaluations every "
                      f"{config['eval_freq']:,} steps on seeds {config['eval_seed']}-"
                      f"{config['eval_seed'] + config['n_eval_episodes'] - 1} "
                      "of each scenario, flown on the training distribution (disjoint from the scored seeds 0-19)",
@@ -108,8 +114,9 @@ def main() -> None:
     ap.add_argument("model_name")
     ap.add_argument("--log", type=Path)
     ap.add_argument("--note", default="")
+    ap.add_argument("--final", action="store_true", help="ship the run's final model.zip, not its best_model.zip")
     args = ap.parse_args()
-    prov = ship(args.run, args.dest, args.model_name, args.log, args.note)
+    prov = ship(args.run, args.dest, args.model_name, args.log, args.note, args.final)
     print(json.dumps({k: prov[k] for k in ("command", "timesteps", "wall_time_s", "sha256")}, indent=2))
 
 

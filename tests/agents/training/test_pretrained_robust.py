@@ -53,13 +53,7 @@ def test_robust_policy_carries_its_env_options():
         assert not (terminated or truncated)
 
 
-TRAINED_ON_THE_EARLIER_PRESET = pytest.mark.xfail(
-    strict=True, reason="pretrained-robust was trained on the earlier realistic preset (thrust-to-weight 4.4); on "
-                        "this one (2.0, trim, correlated noise) it crashes 1 of 3 turbulence episodes")
-
-
-@pytest.mark.parametrize("scenario", ["hover", "gust", "tilted",
-                                      pytest.param("turbulence", marks=TRAINED_ON_THE_EARLIER_PRESET)])
+@pytest.mark.parametrize("scenario", ["hover", "gust", "tilted", "turbulence"])
 def test_robust_policy_flies_the_realistic_vehicle_without_crashing(scenario):
     s = score(rollout(make_policy("pretrained-robust"), scenario, [0, 1, 2], vehicle="realistic"))
     assert s["crashed"].sum() == 0
