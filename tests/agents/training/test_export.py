@@ -215,7 +215,7 @@ def test_exports_say_their_layout_and_provenance(cases, export_dir):
     size = 12 + 4 * options["action_history"] + 3 * options["error_integral"]
     assert meta["observation_size"] == str(size) and meta["action_history"] == str(options["action_history"])
     assert meta["frame_skip"] == str(options["frame_skip"])
-    assert meta["deterministic_action"] in ("mean", "thrust-mean")
+    assert meta["deterministic_action"] in ("mean", "thrust_mean")
     sha = hashlib.sha256((ROOT / "agents/pretrained/robust/ppo_quadhover_robust.zip").read_bytes()).hexdigest()
     assert sha in meta["provenance"] and f"--action-history {options['action_history']}" in meta["provenance"]
     assert [i.name for i in model.graph.input] == ["observation"] and [o.name for o in model.graph.output] == ["action"]
