@@ -222,8 +222,11 @@ def test_exports_say_their_layout_and_provenance(cases, export_dir):
 
     source = export(spec, "c", export_dir).read_text()
     header = _unwrapped(source[: source.index("*/")])
-    for text in ("52 floats = 12 + 4 * action_history (action_history = 10)", "obs[11] body yaw rate r (rad/s)",
-                 "obs[12 + 4 j .. 15 + 4 j], j = 0..9", "action[0..3]: rotors 1 (left)", sha,
+    k = options["action_history"]
+    integrals = " + 3 error integrals" if options["error_integral"] else ""
+    for text in (f"{size} floats = 12 + 4 * action_history (action_history = {k}){integrals}",
+                 "obs[11] body yaw rate r (rad/s)", f"obs[12 + 4 j .. 15 + 4 j], j = 0..{k - 1}",
+                 "action[0..3]: rotors 1 (left)", sha,
                  "void quadhover_policy(const float *obs, float *action);"):
         assert text in header, text
     assert re.findall(r"#include <(.*)>", source) == ["math.h"]
