@@ -3,7 +3,8 @@
 Every shipped policy and a freshly trained thrust-mean model are exported through the CLI, then
 onnxruntime's and the compiled C's actions are compared with the policy's own on 1000 observations
 recorded by flying that policy (gust and turbulence, two seeds each; the realistic vehicle for the
-robust one, whose observation carries its 10-step action history).
+robust one, whose observation carries its 10-step action history; the tiny one sees its 2-step history
+and its error integral).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc)")
 CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 TINY_THRUST_MEAN = ["--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--net-arch", "16,8",
-                    "--activation", "relu", "--action-history", "2",
+                    "--activation", "relu", "--action-history", "2", "--error-integral",
                     "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--verbose", "0"]
 MEASURED: dict[tuple[str, str], float] = {}
 """(policy, format) -> max abs difference from predict (printed with pytest -s)."""
@@ -135,12 +136,14 @@ def test_recorded_observations_cover_both_deterministic_actions_and_the_action_h
     assert isinstance(cases["tiny-thrust-mean"][1].model.policy, ThrustMeanPolicy)
     # the train default: the export says to hold each action
     assert cases["tiny-thrust-mean"][1].env_options.frame_skip == 2
-    for name, k in (("pretrained", 0), ("pretrained-robust", 10), ("tiny-thrust-mean", 2)):
+    for name, k, integral in (("pretrained", 0, 0), ("pretrained-robust", 10, 0), ("tiny-thrust-mean", 2, 3)):
         obs = cases[name][2]
-        assert obs.shape == (1000, 12 + 4 * k)
+        assert obs.shape == (1000, 12 + 4 * k + integral)
         assert np.unique(obs, axis=0).shape[0] == 1000
         if k:
-            assert np.ptp(obs[:, 12:], axis=0).min() > 0.01  # the action history moves
+            assert np.ptp(obs[:, 12:12 + 4 * k], axis=0).min() > 0.01  # the action history moves
+        if integral:
+            assert np.ptp(obs[:, -3:], axis=0).min() > 0.01  # and so does the error integral
 
 
 @pytest.mark.parametrize("name", POLICIES)
@@ -225,6 +228,13 @@ def test_exports_say_their_layout_and_provenance(cases, export_dir):
     tiny = _unwrapped(export(cases["tiny-thrust-mean"][0], "c", export_dir).read_text())
     assert "thrust-mean action" in tiny and "called every 2 control periods" in tiny and "relu" in tiny
     assert "#define QUADHOVER_FRAME_SKIP 2" in tiny
+    # the tiny model sees its error integral: 12 + 4 x 2 + 3 floats, the integrals last
+    assert "23 floats = 12 + 4 * action_history (action_history = 2) + 3 error integrals" in tiny
+    assert "obs[20 .. 22]: the time integrals of obs[0], obs[1], obs[2]" in tiny
+    assert "#define QUADHOVER_OBS_DIM 23" in tiny
+    tiny_onnx = onnx.load(str(export(cases["tiny-thrust-mean"][0], "onnx", export_dir)))
+    meta = {p.key: p.value for p in tiny_onnx.metadata_props}
+    assert (meta["observation_size"], meta["action_history"], meta["error_integral"]) == ("23", "2", "true")
 
 
 def _unwrapped(comment: str) -> str:
