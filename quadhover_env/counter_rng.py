@@ -194,26 +194,11 @@ def _ziggurat(key, index, kt, wt, ft):
 
 @numba.njit(cache=True, forceinline=True)
 def fill_ziggurat_normals(key, step, out):
-    """Fill ``out`` (length m) with the m ziggurat normals of (key, step): numbers step m + j, j < m.
-
-    Two passes, the same numbers as :func:`_ziggurat` one by one: every draw's inner-rectangle value first
-    (no call and no branch in the loop, so the compiler can run it on vector lanes), then, only if one of
-    them fell outside its rectangle (a 1 - 0.993^m chance), those draws again by the full method."""
+    """Fill ``out`` (length m) with the m ziggurat normals of (key, step): numbers step m + j, j < m."""
     m = out.shape[0]
     first = step * np.uint64(m)
-    kt, wt = _ZIG_K, _ZIG_W
-    outside = False
     for j in range(m):
-        r = _splitmix64(key, first + np.uint64(j))
-        layer = np.int64(r & _M8)
-        bits = r >> _SH8
-        mag = (bits >> _ONE) & _M52
-        x = np.float64(mag) * wt[layer]
-        out[j] = -x if (bits & _ONE) != 0 else x
-        outside |= mag >= kt[layer]
-    if outside:
-        for j in range(m):
-            out[j] = _ziggurat(key, first + np.uint64(j), _ZIG_K, _ZIG_W, _ZIG_F)
+        out[j] = _ziggurat(key, first + np.uint64(j), _ZIG_K, _ZIG_W, _ZIG_F)
 
 
 @numba.njit(cache=True)
