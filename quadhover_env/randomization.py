@@ -392,8 +392,9 @@ realistic preset's, trims twice the ``realistic`` range), so the ideal vehicle's
 single perturbation of the grid lie inside it. ``robust``: the robust policy's training distribution, the
 ``realistic`` one with the families the robustness grid varies in the vehicle widened to cover its levels,
 the rest (noise, trims, rotor and frame drag) left as they are: mass +-25 %, inertia x0.65-1.6, thrust
-coefficient -25..+10 %, thrust-to-weight 1.5-2.5, spin-up 15-120 ms, spin-down 40-200 ms, delay 1-6 steps. ``airframes``: every range relative to the base vehicle's
-own numbers, so one distribution fits airframes of any size (training one policy on the realistic vehicle
+coefficient -25..+10 %, thrust-to-weight 1.5-2.5, spin-up 15-120 ms, spin-down 40-200 ms, delay 1-6
+steps. ``airframes``: every range relative to the base vehicle's own numbers, so one distribution fits
+airframes of any size (training one policy on the realistic vehicle
 and the Crazyflie at once): mass +-20 %, inertia +-30 %, thrust coefficient +-10 %, drag torque +-20 %,
 arm +-5 %, linear, rotor and frame drags +-30 / 50 / 50 %, both motor constants +-40 %, delay 0-3 steps,
 sensor noise x0.5-2, thrust-to-weight 1.5-2.5, a trim torque up to +-6 % of the vehicle's largest roll
