@@ -36,6 +36,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from bench_cold_start import cpu_model  # noqa: E402
 from robust_floors import load, pid_floors  # noqa: E402
 
 _STEPS = re.compile(r"^rl_model_(\d+)_steps\.zip$")
@@ -98,7 +99,7 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=False)
     (out / "command.txt").write_text(" ".join(["quadhover", "train", *train_args]) + "\n")
-    print(f"train: quadhover train {' '.join(train_args)}\nCPU: {_cpu()}, load {os.getloadavg()[0]:.2f}\n")
+    print(f"train: quadhover train {' '.join(train_args)}\nCPU: {cpu_model()}, load {os.getloadavg()[0]:.2f}\n")
     first = {"crash floors": [], "all floors": []}
     seeds = [int(x) for x in args.seeds.split(",")]
     trained = {}
@@ -151,16 +152,6 @@ def main() -> None:
         med = f"{statistics.median(reached):.0f}" if reached else "-"
         rng = f"{min(reached):.0f}-{max(reached):.0f}" if reached else "-"
         print(f"| {key} | {len(reached)} of {len(times)} | {med} | {rng} |")
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "?"
 
 
 if __name__ == "__main__":
