@@ -120,7 +120,7 @@ def test_non_editable_install_flies_every_shipped_policy(dists, tmp_path):
     quadhover = str(venv / "bin" / "quadhover")
     res = _run([quadhover, "compare", "--episodes", "1", "--policies", *SHIPPED, "pid", "--scenarios", "gust",
                 "--bootstrap", "10", "--no-plots", "--out", str(work / "compare")], cwd=work, env=env)
-    assert "compared 3 policies x 1 scenarios x 1 episodes" in res.stdout
+    assert f"compared {len(SHIPPED) + 1} policies x 1 scenarios x 1 episodes" in res.stdout
     assert (work / "compare" / "scorecard.md").is_file()
     res = _run([quadhover, "evaluate", "--policy", "pretrained-robust", "--episodes", "1",
                 "--out", str(work / "evaluate")], cwd=work, env=env)

@@ -36,14 +36,16 @@ def test_shipped_files_are_small_and_have_provenance():
         assert hashlib.sha256((PRETRAINED_DIR / name).read_bytes()).hexdigest() == digest, name
     assert set(prov["sha256"]) <= {p.name for p in PRETRAINED_DIR.iterdir()}
     assert f"--seed {prov['seed']}" in prov["command"] and f"--out {prov['config']['out']}" in prov["command"]
-    for path in (PRETRAINED_DIR / "PROVENANCE.json", PRETRAINED_DIR / "robust" / "PROVENANCE.json"):
+    for folder in (PRETRAINED_DIR, PRETRAINED_DIR / "robust", PRETRAINED_DIR / "crazyflie"):
+        path = folder / "PROVENANCE.json"
         shipped = json.loads(path.read_text())  # the recorded command says what its recorded config holds
         given = _flags(shipped["command"])
         legacy = {"frame_skip": 1, "reward_weights": "", "deterministic_action": "mean"}  # absent then: their values
         for flag, value in given.items():
             key = flag.replace("-", "_")
             assert str(shipped["config"].get(key, legacy.get(key))) == value, (path, flag)
-        assert given["deterministic-action"] == "mean" and shipped["cli_commit"] == "9ab6976"
+        if folder == PRETRAINED_DIR:  # trained on an earlier CLI, whose flags it records
+            assert given["deterministic-action"] == "mean" and shipped["cli_commit"] == "9ab6976"
     from stable_baselines3 import PPO
 
     assert PPO.load(PRETRAINED_MODEL, device="cpu").num_timesteps == prov["timesteps"]

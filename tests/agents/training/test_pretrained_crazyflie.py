@@ -27,7 +27,11 @@ def test_shipped_crazyflie_files_match_their_provenance():
     # the --randomize file of its command is the one shipped, and the distribution it was trained on
     policy = make_policy("pretrained-crazyflie")
     shipped = parse_randomize(str(CRAZYFLIE_DIR / "randomization.json"))
-    assert "--randomize agents/pretrained/crazyflie/randomization.json" in cmd
+    # the same command from the repository: the shipped file in place of the one it was trained with
+    reproduce = prov["reproduce"]
+    assert "--randomize agents/pretrained/crazyflie/randomization.json" in reproduce
+    assert [w for w in reproduce.split() if "/" not in w] == [w for w in cmd.split() if "/" not in w]
+    assert prov["config"]["randomize"] in prov["files"]["randomization.json"]
     assert policy.env_options.randomize.ranges == shipped.ranges
     assert policy.env_options == EnvOptions.from_json(json.loads((CRAZYFLIE_DIR / "env_options.json").read_text())
                                                       ["env_options"])

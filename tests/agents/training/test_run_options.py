@@ -89,9 +89,11 @@ def test_the_model_is_flown_with_its_policy_options_whatever_the_experiment(run)
 
 
 def test_shipped_models_carry_their_env_options(tmp_path):
-    for folder, history in ((PRETRAINED_DIR, 0), (ROBUST_DIR, 10)):
+    for folder in (PRETRAINED_DIR, ROBUST_DIR):
         saved = EnvOptions.from_json(json.loads((folder / ENV_OPTIONS_FILE).read_text())["env_options"])
-        assert saved.action_history == history and saved.frame_skip == 1
+        config = json.loads((folder / "PROVENANCE.json").read_text())["config"]
+        assert (saved.action_history, saved.frame_skip, saved.error_integral) == (
+            config.get("action_history", 0), config.get("frame_skip", 1), config.get("error_integral", False))
         assert read_env_options(folder) == saved
         bare = tmp_path / folder.name
         bare.mkdir()

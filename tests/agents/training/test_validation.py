@@ -22,7 +22,8 @@ BAD = {
         out=5, resume=None,
         overwrite="yes", n_steps=0, batch_size=1, n_epochs=0, learning_rate=float("nan"), gamma=1.5,
         gae_lambda=-0.1, clip_range=float("nan"), ent_coef=-0.01, max_grad_norm=-1.0, net_arch=(64, 0),
-        activation="sigmoid", log_std_init=float("nan"), norm_reward=1, buffer_size=0, learning_starts=-1,
+        activation="sigmoid", log_std_init=float("nan"), hover_start="yes", norm_reward=1, buffer_size=0,
+        learning_starts=-1,
         train_freq=0, gradient_steps=0, tau=0.0, eval_freq=-1, n_eval_episodes=0, eval_seed=2**40,
         checkpoint_freq=-5, torch_threads=0, device="abc", progress_bar="no", verbose=3),
     "EvaluateConfig": dict(
