@@ -9,6 +9,7 @@ an editable install of quadhover, are not processed there).
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -127,4 +128,6 @@ def test_non_editable_install_flies_every_shipped_policy(dists, tmp_path):
     assert (work / "evaluate" / "scorecard.json").is_file()
     _run([quadhover, "export", "--policy", "pretrained-robust", "--format", "c", "--out", str(work / "policy.c")],
          cwd=work, env=env)
-    assert "#define QUADHOVER_OBS_DIM 52" in (work / "policy.c").read_text()
+    options = json.loads((ROOT / "agents/pretrained/robust/env_options.json").read_text())["env_options"]
+    size = 12 + 4 * options["action_history"] + 3 * options["error_integral"]  # 10 past actions, the integral: 55
+    assert f"#define QUADHOVER_OBS_DIM {size}" in (work / "policy.c").read_text()
