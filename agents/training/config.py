@@ -142,6 +142,9 @@ def split_evenly(n: int, k: int) -> list[int]:
     return [n // k + (1 if i < n % k else 0) for i in range(k)]
 
 
+LR_SCHEDULES = ("constant", "linear")
+"""``--lr-schedule`` choices."""
+
 TRAIN_REWARD_WEIGHTS = "position_l1=4,position=0"
 """``quadhover train``'s default ``--reward-weights`` (the env's own default reward is unchanged)."""
 
@@ -235,7 +238,11 @@ class TrainConfig:
 
     # ---- both algorithms ----
     learning_rate: float = 3e-4
-    """Adam learning rate (constant)."""
+    """Adam learning rate (with --lr-schedule linear: at the first step)."""
+    lr_schedule: str = field(default="constant", metadata={"choices": LR_SCHEDULES})
+    """constant, or linear: decayed linearly from --learning-rate at the run's first step to 0 at its last (over
+    the run's whole length: a resumed run decays over its checkpoint's steps plus --timesteps, so a run resumed
+    for the rest of its steps follows the same schedule)."""
     gamma: float = 0.99
     """Discount per policy step."""
     batch_size: int = 640

@@ -87,7 +87,7 @@ EXIT_TERMINATED = 143
 
 RESUMABLE = frozenset({
     "resume", "timesteps", "out", "eval_freq", "checkpoint_freq", "torch_threads", "device", "progress_bar",
-    "verbose", "learning_rate", "n_epochs", "batch_size", "clip_range", "ent_coef", "max_grad_norm",
+    "verbose", "learning_rate", "lr_schedule", "n_epochs", "batch_size", "clip_range", "ent_coef", "max_grad_norm",
     "gradient_steps", "train_freq", "tau",
 })
 """The TrainConfig fields a ``--resume`` may change: how long and how verbosely it trains, and the optimiser's
@@ -206,9 +206,19 @@ def default_out(cfg: TrainConfig) -> Path:
     return Path("runs") / f"{cfg.algo}_{cfg.scenario.replace(',', '+')}_s{cfg.seed}"
 
 
+def learning_rate(cfg: TrainConfig) -> Any:
+    """SB3's ``learning_rate``: the constant, or for ``--lr-schedule linear`` a schedule of SB3's
+    ``progress_remaining`` (1 at the run's first step, 0 at its last) from ``cfg.learning_rate`` down to 0."""
+    if cfg.lr_schedule == "linear":
+        from stable_baselines3.common.utils import LinearSchedule
+
+        return LinearSchedule(cfg.learning_rate, 0.0, 1.0)
+    return cfg.learning_rate
+
+
 def algo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     """Hyperparameters passed to the SB3 constructor (and to ``load`` on resume)."""
-    common = dict(learning_rate=cfg.learning_rate, gamma=cfg.gamma)
+    common = dict(learning_rate=learning_rate(cfg), gamma=cfg.gamma)
     group = cfg.ppo if cfg.algo == "ppo" else cfg.sac
     return dict(common, batch_size=cfg.batch_size, **dataclasses.asdict(group))
 

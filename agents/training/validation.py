@@ -23,7 +23,8 @@ from typing import Any
 
 from quadhover_env import SCENARIOS
 
-from .config import flatten, parse_randomize, parse_reward_weights, parse_scenarios, parse_vehicle, parse_vehicles
+from .config import (LR_SCHEDULES, flatten, parse_randomize, parse_reward_weights, parse_scenarios, parse_vehicle,
+                     parse_vehicles)
 from .errors import ConfigError, UserError
 from .policies import check_policy_name
 
@@ -157,6 +158,7 @@ TRAIN_RULES: dict[str, Rule] = {
     "batch_size": integer(2),
     "n_epochs": integer(1),
     "learning_rate": number(0, lo_open=True),
+    "lr_schedule": choice(*LR_SCHEDULES),
     "gamma": number(0, 1, lo_open=True),
     "gae_lambda": number(0, 1),
     "clip_range": number(0, lo_open=True),

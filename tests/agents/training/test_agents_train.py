@@ -347,3 +347,38 @@ def test_each_model_file_has_its_own_normaliser():
     model, normaliser = checkpoint_paths("run/checkpoints", 5120)
     assert model == Path("run/checkpoints/rl_model_5120_steps.zip")
     assert vecnormalize_path_for(model) == normaliser == Path("run/checkpoints/rl_model_vecnormalize_5120_steps.pkl")
+
+
+@pytest.mark.slow
+def test_a_linear_learning_rate_decays_to_zero_over_the_run_and_its_resume(tmp_path):
+    """--lr-schedule linear: the update after the rollout ending at step t uses lr * (1 - t / the run's total steps)
+    (progress.csv logs it in the next rollout's row); the saved model carries the schedule; a resume decays over
+    the checkpoint's steps plus --timesteps."""
+    from agents.training.policies import load_sb3_policy
+
+    def rates(out, rollout=256):  # (steps at the update, its learning rate)
+        with open(out / "progress.csv") as f:
+            rows = list(csv.DictReader(f))
+        return [(int(r["time/total_timesteps"]) - rollout, float(r["train/learning_rate"]))
+                for r in rows if r["train/learning_rate"]]
+
+    out = tmp_path / "linear"
+    assert main(["train", "--scenario", "hover", "--timesteps", "1024", "--learning-rate", "1e-3", "--lr-schedule",
+                 "linear", "--eval-freq", "0", "--checkpoint-freq", "0", "--out", str(out), *TINY]) == 0
+    logged = rates(out)
+    assert [t for t, _ in logged] == [256, 512, 768]
+    np.testing.assert_allclose([lr for _, lr in logged], [1e-3 * (1 - t / 1024) for t, _ in logged], atol=1e-12)
+    assert json.loads((out / "config.json").read_text())["lr_schedule"] == "linear"
+    model = load_sb3_policy(out / "model.zip").model
+    assert model.lr_schedule(0.25) == pytest.approx(2.5e-4)
+    assert model.policy.optimizer.param_groups[0]["lr"] == 0.0  # the last update's: 1 - 1024 / 1024
+
+    assert main(["train", "--resume", str(out), "--timesteps", "1024", "--no-progress-bar", "--verbose", "0"]) == 0
+    resumed = [(t, lr) for t, lr in rates(out) if t >= 1024]
+    assert [t for t, _ in resumed] == [1280, 1536, 1792]
+    np.testing.assert_allclose([lr for _, lr in resumed], [1e-3 * (1 - t / 2048) for t, _ in resumed], atol=1e-12)
+
+    constant = tmp_path / "constant"
+    assert main(["train", "--scenario", "hover", "--timesteps", "768", "--learning-rate", "1e-3", "--eval-freq", "0",
+                 "--checkpoint-freq", "0", "--out", str(constant), *TINY]) == 0
+    assert [lr for _, lr in rates(constant)] == [1e-3, 1e-3]
