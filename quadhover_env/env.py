@@ -79,7 +79,8 @@ class QuadHoverEnv(gym.Env):
     The error integral (off by default) is the time integral of the *observed* position errors (entries
     0-2, noise included: what the policy sees), 0 at every episode start; each step adds ``n x 0.01 s x``
     the error observed after it, n the control periods flown (``frame_skip``, fewer if the episode ended
-    in one), and clips each entry to +-``spaces.INTEGRAL_LIMIT`` (2 m.s). It gives a policy integral
+    in one; with ``integral_zone`` > 0 an entry only while its magnitude is at most that), and clips each
+    entry to +-``spaces.INTEGRAL_LIMIT`` (2 m.s). It gives a policy integral
     action: the hover thrust of a randomised vehicle is not in the state.
 
     ## Rewards
@@ -109,8 +110,9 @@ class QuadHoverEnv(gym.Env):
     ## Arguments
 
     ``gym.make("QuadHover-v0", scenario="hover", vehicle=None, randomize=None, action_history=0,
-    error_integral=False, params=None, render_mode=None, substeps=1, reward_weights=None)``; an unknown
-    argument or a bad value raises ValueError naming it and what it may be (docs/developing-api.md).
+    error_integral=False, integral_zone=0.0, params=None, render_mode=None, substeps=1,
+    reward_weights=None)``; an unknown argument or a bad value raises ValueError naming it and what it may be
+    (docs/developing-api.md).
 
     * ``scenario``: a name (``hover``, ``gust``, ``cosine_gust``, ``turbulence``, ``tilted``) or a
       :class:`~quadhover_env.scenarios.Scenario`.
@@ -122,6 +124,9 @@ class QuadHoverEnv(gym.Env):
       vehicle is ``info["vehicle"]`` at reset.
     * ``action_history``: append the last k actions to the observation (0: off).
     * ``error_integral``: append the time integrals of the observed position errors (3 entries, m.s; False: off).
+    * ``integral_zone``: with ``error_integral``, integrate an error entry only while its magnitude is at most
+      this, m (conditional integration, the usual anti-windup: the take-off's climb leaves the integral at 0);
+      0 (the default): always.
     * ``reward_weights``: the weights of the reward's terms, a dict of some of ``position_l1``,
       ``position``, ``tilt``, ``yaw``, ``velocity``, ``rate``, ``effort``, ``action_rate`` (the rest
       keep their defaults) or a :class:`~quadhover_env.reward.RewardWeights`; each finite and >= 0.
@@ -162,6 +167,7 @@ class QuadHoverEnv(gym.Env):
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
         error_integral: bool = False,
+        integral_zone: float = 0.0,
         action_rate_penalty: float | None = None,
         effort_penalty: float | None = None,
         reward_weights: dict[str, float] | RewardWeights | None = None,
@@ -172,8 +178,9 @@ class QuadHoverEnv(gym.Env):
         self.scenario = get_scenario(scenario)
         self.options = EnvOptions.create(
             scenario=scenario, vehicle=vehicle, params=params, randomize=randomize, action_history=action_history,
-            error_integral=error_integral, frame_skip=frame_skip, reward_weights=reward_weights,
-            substeps=substeps, effort_penalty=effort_penalty, action_rate_penalty=action_rate_penalty)
+            error_integral=error_integral, integral_zone=integral_zone, frame_skip=frame_skip,
+            reward_weights=reward_weights, substeps=substeps, effort_penalty=effort_penalty,
+            action_rate_penalty=action_rate_penalty)
         """Every option of this env (:class:`~quadhover_env.options.EnvOptions`)."""
         self.sim = HoverSimulator(1, self.options)
         self.frame_skip = self.sim.frame_skip

@@ -32,7 +32,7 @@ from .params import QuadParams
 from .randomization import RANDOMIZATIONS, Randomization, get_randomization
 from .reward import RewardWeights, reward_weights as resolve_reward_weights
 from .scenarios import SCENARIOS, Scenario, get_scenario
-from .validation import check_int
+from .validation import check_int, check_real
 from .presets import VEHICLES, get_vehicle
 from .vehicle import MIN_THRUST_TO_WEIGHT, Vehicle
 
@@ -83,6 +83,9 @@ class EnvOptions:
     """The last k actions appended to the observation (0: off)."""
     error_integral: bool = field(default=False, metadata=_role("policy"))
     """The time integrals of the observed position errors x, y, z appended to the observation, m.s."""
+    integral_zone: float = field(default=0.0, metadata=_role("policy"))
+    """With ``error_integral``: an error entry is integrated only while its magnitude is at most this, m
+    (conditional integration: the climb from the ground does not wind the integral up); 0: always."""
     frame_skip: int = field(default=1, metadata=_role("policy"))
     """Control periods of 10 ms each action is held for."""
     reward_weights: RewardWeights = field(default_factory=RewardWeights, metadata=_role("training"))
@@ -105,6 +108,11 @@ class EnvOptions:
             raise ValueError(f"error_integral must be True or False (append the position-error integrals to the "
                              f"observation), got {self.error_integral!r}")
         put(self, "error_integral", bool(self.error_integral))
+        put(self, "integral_zone", check_real("integral_zone", self.integral_zone, 0.0, meaning=(
+            "integrate a position error only while its magnitude is at most this, m; 0: always")))
+        if self.integral_zone > 0.0 and not self.error_integral:
+            raise ValueError(f"integral_zone={self.integral_zone:g} needs error_integral=True (it limits where the "
+                             f"position-error integral accumulates); set error_integral=True or integral_zone=0")
         put(self, "frame_skip", check_int("frame_skip", self.frame_skip, 1, MAX_FRAME_SKIP,
                                           "the 10 ms control periods each action is held for"))
         if not isinstance(self.reward_weights, RewardWeights):

@@ -100,6 +100,8 @@ class HoverSimulator:
         self.action_history = options.action_history
         self.error_integral = options.error_integral
         """Whether the observation ends with the integrals of the observed position errors."""
+        self.integral_zone = options.integral_zone
+        """An error entry is integrated only while its magnitude is at most this, m (0: always)."""
         self.reward_weights = options.reward_weights
         """The weights of the reward's terms (:class:`~quadhover_env.reward.RewardWeights`)."""
         self._weights = self.reward_weights.as_array()
@@ -325,8 +327,11 @@ class HoverSimulator:
 
     def _integrate(self, periods: np.ndarray) -> None:
         """Add each copy's observed position error, held over the ``periods`` (N,) control periods it just
-        flew (``frame_skip``, fewer if its episode ended in one), to its error integral; clip it."""
+        flew (``frame_skip``, fewer if its episode ended in one), to its error integral (an entry only while
+        its magnitude is at most ``integral_zone``, if that is > 0); clip it."""
         error = self.obs[:, O.EX:O.EZ + 1].astype(np.float64)
+        if self.integral_zone > 0.0:
+            error[np.abs(error) > self.integral_zone] = 0.0
         self.integral += (periods * self.dt)[:, None] * error
         np.clip(self.integral, -INTEGRAL_LIMIT, INTEGRAL_LIMIT, out=self.integral)
 

@@ -46,7 +46,7 @@ class QuadHoverVectorEnv(VectorEnv):
         substeps: RK4 sub-steps per control step.
         frame_skip: control periods (10 ms each) per step, the action held over them; the reward is
             the mean of their rewards, and a copy whose episode ends in one stops there (as the single env).
-        vehicle, randomize, action_history, error_integral: as for the single env
+        vehicle, randomize, action_history, error_integral, integral_zone: as for the single env
             (:class:`~quadhover_env.env.QuadHoverEnv`); with ``randomize`` every copy draws its own vehicle
             at each of its resets. ``vehicle`` may also be a list of N vehicles, one per copy: many different
             vehicles in one kernel call.
@@ -84,6 +84,7 @@ class QuadHoverVectorEnv(VectorEnv):
         randomize: str | dict | Randomization | None = None,
         action_history: int = 0,
         error_integral: bool = False,
+        integral_zone: float = 0.0,
         num_threads: int | None = None,
         action_rate_penalty: float | None = None,
         effort_penalty: float | None = None,
@@ -102,8 +103,9 @@ class QuadHoverVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.options = EnvOptions.create(
             scenario=scenario, vehicle=vehicle, params=params, randomize=randomize, action_history=action_history,
-            error_integral=error_integral, frame_skip=frame_skip, reward_weights=reward_weights,
-            substeps=substeps, effort_penalty=effort_penalty, action_rate_penalty=action_rate_penalty)
+            error_integral=error_integral, integral_zone=integral_zone, frame_skip=frame_skip,
+            reward_weights=reward_weights, substeps=substeps, effort_penalty=effort_penalty,
+            action_rate_penalty=action_rate_penalty)
         """Every option of this env (:class:`~quadhover_env.options.EnvOptions`)."""
         self.sim = HoverSimulator(num_envs, self.options, num_threads)
         self.frame_skip = self.sim.frame_skip

@@ -214,6 +214,9 @@ class TrainConfig:
     error_integral: bool = False
     """Append the time integrals of the observed position errors x, y, z (m.s, clipped to +-2) to the
     observation (integral action); the trained model is always flown with them."""
+    integral_zone: float = 0.0
+    """With --error-integral: integrate an error entry only while its magnitude is at most this, m (conditional
+    integration: the climb from the ground does not wind the integral up); 0: always."""
     reward_weights: str = TRAIN_REWARD_WEIGHTS
     """Weights of the training reward, comma-separated name=value pairs of the env's reward_weights
     (position_l1, position, tilt, yaw, velocity, rate, effort, action_rate); the others keep the env's
@@ -340,6 +343,7 @@ def training_env_options(cfg: TrainConfig, n_envs: int | None = None) -> EnvOpti
         randomize=parse_randomize(cfg.randomize),
         action_history=cfg.action_history,
         error_integral=cfg.error_integral,
+        integral_zone=cfg.integral_zone,
         frame_skip=cfg.frame_skip,
         reward_weights=resolve_reward_weights(parse_reward_weights(cfg.reward_weights)),
     )

@@ -100,6 +100,9 @@ def validate(cfg: TrainConfig, source: str = "") -> tuple:
     check_config(cfg, source)
     scenarios = parse_scenarios(cfg.scenario)
     where = f"{source}: " if source else ""
+    if cfg.integral_zone > 0 and not cfg.error_integral:
+        raise ConfigError(f"{where}--integral-zone {cfg.integral_zone:g} needs --error-integral (it limits where the "
+                          "position-error integral accumulates)")
     try:  # how the env options combine (each alone is checked by its rule)
         training_env_options(cfg)
     except ValueError as e:

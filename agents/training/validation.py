@@ -148,6 +148,7 @@ TRAIN_RULES: dict[str, Rule] = {
     "randomize": raises(parse_randomize, "none, a randomization name or a JSON file"),
     "action_history": integer(0, 100),
     "error_integral": flag,
+    "integral_zone": number(0),
     "reward_weights": raises(parse_reward_weights, "comma-separated name=value reward weights"),
     "train_episode_s": number(0),
     "frame_skip": integer(1, 100),

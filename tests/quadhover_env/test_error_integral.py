@@ -178,3 +178,53 @@ def test_option_is_a_policy_option_and_a_bool():
             EnvOptions(error_integral=bad)
     with pytest.raises(ValueError, match="error_integral"):
         gym.make("QuadHover-v0", error_integral="on")
+
+
+@pytest.mark.parametrize("zone", [0.02, 0.3])
+def test_an_integral_zone_integrates_an_entry_only_while_its_error_is_inside_it(zone):
+    """Conditional integration: an entry adds dt x its observed error only while |error| <= integral_zone, the
+    others hold; noisy sensors and random commands from the ground, where the 1 m altitude error is outside."""
+    env = QuadHoverEnv("turbulence", vehicle="realistic", randomize="realistic", error_integral=True,
+                       integral_zone=zone, frame_skip=2)
+    obs, _ = env.reset(seed=7)
+    integral = np.zeros(3)
+    rng = np.random.default_rng(1)
+    inside = outside = 0
+    for _ in range(150):
+        obs, _, terminated, _, _ = env.step(np.clip(0.3 + 0.2 * rng.standard_normal(4), -1, 1))
+        error = np.asarray(obs[ERRORS], dtype=np.float64)
+        held = np.abs(error) <= zone
+        inside, outside = inside + held.sum(), outside + (~held).sum()
+        integral = np.clip(integral + np.where(held, 2 * DT * error, 0.0), -INTEGRAL_LIMIT, INTEGRAL_LIMIT)
+        np.testing.assert_array_equal(obs[-3:], integral.astype(np.float32))
+        if terminated:
+            break
+    assert inside > 0 and outside > 0  # both branches flown
+
+
+def test_no_zone_is_the_integral_over_the_whole_episode_bit_for_bit():
+    """integral_zone 0 (the default) and a zone no error reaches give the same observations."""
+    runs = []
+    for zone in (0.0, 1e9):
+        env = QuadHoverVectorEnv(3, "gust", vehicle="realistic", error_integral=True, integral_zone=zone)
+        obs, _ = env.reset(seed=2)
+        seen = [obs]
+        for _ in range(200):
+            seen.append(env.step(np.full((3, 4), 0.45))[0])
+        runs.append(np.array(seen))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.abs(runs[0][-1, :, -1]).max() > 0
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(error_integral=True, integral_zone=-0.1), "integral_zone must be a finite number >= 0"),
+    (dict(error_integral=True, integral_zone=float("nan")), "integral_zone must be a finite number"),
+    (dict(error_integral=True, integral_zone="0.1"), "integral_zone must be a finite number"),
+    (dict(integral_zone=0.1), "integral_zone=0.1 needs error_integral=True"),
+])
+def test_a_bad_integral_zone_is_a_value_error_naming_it(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make("QuadHover-v0", **kwargs)
+    assert EnvOptions.role("integral_zone") == "policy"
+    options = EnvOptions(error_integral=True, integral_zone=0.25)
+    assert EnvOptions.from_json(options.to_json()) == options

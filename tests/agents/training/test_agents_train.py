@@ -134,15 +134,15 @@ def test_train_with_the_error_integral_saves_it_flies_it_and_resumes(tmp_path):
 
     out = tmp_path / "integral"
     code = main(["train", "--scenario", "hover,gust", "--timesteps", "256", "--action-history", "1", "--error-integral",
-                 "--eval-freq", "128", "--n-eval-episodes", "1", "--checkpoint-freq", "128", "--out", str(out), *TINY])
+                 "--integral-zone", "0.2", "--eval-freq", "128", "--n-eval-episodes", "1", "--checkpoint-freq", "128", "--out", str(out), *TINY])
     assert code == 0
     config = json.loads((out / "config.json").read_text())
     assert config["error_integral"] is True
     saved = json.loads((out / "env_options.json").read_text())["env_options"]
-    assert saved["error_integral"] is True and saved["action_history"] == 1
+    assert saved["error_integral"] is True and saved["action_history"] == 1 and saved["integral_zone"] == 0.2
     policy = load_sb3_policy(out / "model.zip")
     assert policy.env_options == read_env_options(out) == read_env_options(out / "checkpoints")
-    assert policy.env_options.error_integral is True
+    assert policy.env_options.error_integral is True and policy.env_options.integral_zone == 0.2
     assert policy.model.observation_space.shape == (12 + 4 + 3,)
     seen = []
     inner = policy.predict
@@ -155,7 +155,8 @@ def test_train_with_the_error_integral_saves_it_flies_it_and_resumes(tmp_path):
     traj = rollout(policy, "hover", [0, 1], max_steps=20, vehicle="realistic")  # with its integral by itself
     assert traj.length.max() > 0 and seen[0].shape == (2, 19)
     np.testing.assert_array_equal(seen[0][:, -3:], 0.0)  # an episode starts with a zero integral
-    assert np.abs(seen[-1][:, -1]).max() > 0
+    np.testing.assert_array_equal(seen[-1][:, -1], 0.0)  # flown with its zone: the 1 m altitude error is outside
+    assert np.abs(seen[-1][:, -3:-1]).max() > 0  # the noisy horizontal errors are inside
 
     code = main(["train", "--resume", str(out), "--timesteps", "256", "--no-progress-bar", "--verbose", "0"])
     assert code == 0
@@ -265,6 +266,9 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
     (["--algo", "sac", "--hover-start"], "--hover-start is for PPO"),
     (["--vehicle", "realistic,realistic"], "names a vehicle twice"),
     (["--vehicle", "realistic,shiny"], "unknown vehicle 'shiny'"),
+    (["--integral-zone", "0.1"], "--integral-zone 0.1 needs --error-integral"),
+    (["--error-integral", "--integral-zone", "-1"], "--integral-zone must be a finite number >= 0, got -1"),
+    (["--lr-schedule", "cosine"], "invalid choice: 'cosine' (choose from 'constant', 'linear')"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     import zipfile
