@@ -9,6 +9,10 @@ A :class:`Scenario` is frozen data. The built-in ones (``SCENARIOS``):
 | `cosine_gust` | as `hover`                              | MIL-F-8785C 1-cosine gust, 15 s, random heading | 30 s |
 | `turbulence`  | as `hover`                              | Dryden, moderate (MIL-F-8785C)        | 30 s     |
 | `tilted`      | hovering at 1 m, |phi|, |theta| <= 0.3 rad uniform | none                       | 10 s     |
+| `severe_turbulence` | as `hover`                        | Dryden, severe (MIL-F-8785C)          | 30 s     |
+
+The first five are the scored ones (``quadhover compare``'s default, ``quadhover train --scenario all``);
+``severe_turbulence`` is for training and stress tests (the robustness grid's ``dryden=severe`` row).
 
 The target is always 1 m above the start point, (x, y, z) = (-1, 0, -1) in NED, as in the paper.
 """
@@ -203,8 +207,13 @@ SCENARIOS: dict[str, Scenario] = {
         Scenario("cosine_gust", duration=30.0, wind=OneMinusCosineGust(random_heading=True)),
         Scenario("turbulence", duration=30.0, wind=DrydenTurbulence("moderate")),
         Scenario("tilted", duration=10.0, start_position=PAPER_TARGET, start_tilt=0.3),
+        Scenario("severe_turbulence", duration=30.0, wind=DrydenTurbulence("severe")),
     )
 }
+
+
+SCORED_SCENARIOS = ("hover", "gust", "cosine_gust", "turbulence", "tilted")
+"""The scenarios of the scorecard (``quadhover compare``'s default; ``quadhover train --scenario all``)."""
 
 
 def get_scenario(scenario: str | Scenario) -> Scenario:

@@ -70,6 +70,7 @@ def env_options_cases() -> dict:
         "randomize": Randomization.from_dict({"m": {"relative": (-0.1, 0.1)}, "delay_steps": (0, 2)}, name="mine"),
         "action_history": 3,
         "error_integral": True,
+        "integral_zone": 0.2,  # with error_integral=True (ENV_OPTIONS_NEEDS in test_options.py)
         "frame_skip": 2,
         "reward_weights": RewardWeights(position_l1=4.0, position=0.0),
         "substeps": 2,

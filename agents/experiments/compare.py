@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadhover_env.scenarios import SCENARIOS
+from quadhover_env.scenarios import SCENARIOS, SCORED_SCENARIOS
 from quadhover_env.scoring import METRICS
 
 from agents.training.atomic import atomic_write_json, atomic_write_text
@@ -48,8 +48,8 @@ class CompareConfig:
     policies: tuple[str, ...] = DEFAULT_POLICIES
     """Policies: fuzzy, fuzzy-tuned, fuzzy-cascade, pid, lqr, pretrained, pretrained-robust, or paths to model .zip
     files."""
-    scenarios: tuple[str, ...] = tuple(SCENARIOS)
-    """Scenarios to run (all by default)."""
+    scenarios: tuple[str, ...] = SCORED_SCENARIOS
+    """Scenarios to run (default: the five scored ones; any name of quadhover_env.SCENARIOS)."""
     episodes: int = 20
     """Episodes per scenario; episode i is seeded seed + i for every policy."""
     seed: int = 0

@@ -27,13 +27,14 @@ from typing import Any
 from quadhover_env import SCENARIOS, VEHICLES, EnvOptions, Scenario, get_randomization, get_scenario
 from quadhover_env.reward import W_EFFORT, RewardWeights, check_weight
 from quadhover_env.reward import reward_weights as resolve_reward_weights
+from quadhover_env.scenarios import SCORED_SCENARIOS
 
 ALGOS = ("ppo", "sac")
 """Algorithms ``quadhover train`` knows."""
 
 
-ALL_SCENARIOS = ("hover", "gust", "cosine_gust", "turbulence", "tilted")
-"""What ``--scenario all`` means: every built-in scenario."""
+ALL_SCENARIOS = SCORED_SCENARIOS
+"""What ``--scenario all`` means: the five scored scenarios (name ``severe_turbulence`` to train on it too)."""
 
 
 def parse_scenarios(spec: str | Scenario | Sequence[str | Scenario]) -> tuple[Scenario, ...]:
@@ -194,8 +195,9 @@ class TrainConfig:
     """Algorithm: ppo (on-policy, the tuned default; its deterministic action is the thrust-mean action of
     agents/training/thrust_mean.py) or sac (off-policy, optional)."""
     scenario: str = "all"
-    """Training scenario: a name (hover, gust, cosine_gust, turbulence, tilted), a comma-separated
-    list, or 'all' (every one); the envs are split evenly over the scenarios."""
+    """Training scenario: a name (hover, gust, cosine_gust, turbulence, tilted, severe_turbulence), a
+    comma-separated list, or 'all' (the first five, the scored ones); the envs are split evenly over the
+    scenarios."""
     timesteps: int = 1_000_000
     """Policy steps to train in this run (with --resume: in addition to the checkpoint's)."""
     seed: int = 0

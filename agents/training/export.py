@@ -91,6 +91,8 @@ class PolicyWeights:
     """Lines saying which model this is and how it was trained."""
     error_integral: bool = False
     """Whether the observation ends with the 3 position-error integrals (the model's ``error_integral``)."""
+    integral_zone: float = 0.0
+    """An error entry is integrated only while its magnitude is at most this, m (0: always; the model's)."""
 
     @property
     def n_obs(self) -> int:
@@ -186,7 +188,7 @@ def policy_weights(policy: NormalizedSB3Policy, name: str) -> PolicyWeights:
         action_low=np.asarray(model.action_space.low, dtype=np.float32).reshape(-1),
         action_high=np.asarray(model.action_space.high, dtype=np.float32).reshape(-1),
         frame_skip=policy.env_options.frame_skip, provenance=tuple(_provenance(name)),
-        error_integral=policy.env_options.error_integral,
+        error_integral=policy.env_options.error_integral, integral_zone=policy.env_options.integral_zone,
     )
 
 
@@ -216,8 +218,8 @@ def _provenance(name: str) -> list[str]:
             lines.append(f"selected: {data.get('timesteps', '?')} steps, seed {data.get('seed', '?')} "
                          "(PROVENANCE.json)")
         else:
-            keep = ("algo", "scenario", "vehicle", "randomize", "action_history", "error_integral", "frame_skip",
-                    "timesteps", "seed")
+            keep = ("algo", "scenario", "vehicle", "randomize", "action_history", "error_integral", "integral_zone",
+                    "frame_skip", "timesteps", "seed")
             lines.append("trained with config.json: " + ", ".join(f"{k}={data[k]}" for k in keep if k in data))
         break
     from quadhover_env import __version__
@@ -226,7 +228,7 @@ def _provenance(name: str) -> list[str]:
     return lines
 
 
-def observation_layout(k: int, error_integral: bool = False) -> list[str]:
+def observation_layout(k: int, error_integral: bool = False, integral_zone: float = 0.0) -> list[str]:
     """One line per observation entry (the env's table, quadhover_env/env.py)."""
     rows = ["x - x_target, north (m)", "y - y_target, east (m)", "z - z_target, down: + = too low (m)",
             "roll phi (rad)", "pitch theta (rad)", "yaw psi, wrapped to [-pi, pi) (rad)",
@@ -239,7 +241,9 @@ def observation_layout(k: int, error_integral: bool = False) -> list[str]:
     if error_integral:
         lines.append(f"obs[{12 + 4 * k} .. {14 + 4 * k}]: the time integrals of obs[0], obs[1], obs[2] since the "
                      "episode start (m.s; the caller keeps them: add 0.01 s x the observed error every control "
-                     f"period, clip each to +-{INTEGRAL_LIMIT:g}, zero at a start)")
+                     + (f"period while its magnitude is at most {integral_zone:g} m (else nothing), "
+                        if integral_zone > 0 else "period, ")
+                     + f"clip each to +-{INTEGRAL_LIMIT:g}, zero at a start)")
     return lines
 
 
@@ -263,7 +267,7 @@ def describe(w: PolicyWeights) -> list[str]:
     computes = (f"Computes: {normaliser}, actor MLP {sizes} ({w.activation}), then {det}, clipped to the action box: "
                 "policy.predict(obs, deterministic=True).")
     return [
-        observation, *("  " + line for line in observation_layout(w.action_history, w.error_integral)),
+        observation, *("  " + line for line in observation_layout(w.action_history, w.error_integral, w.integral_zone)),
         f"Action: {w.n_action} floats, {ACTION_LAYOUT}.",
         computes,
         f"Rate: {hold}.",
@@ -313,8 +317,9 @@ def onnx_model(w: PolicyWeights):
     model = helper.make_model(graph, producer_name="quadhover", opset_imports=[helper.make_opsetid("", ONNX_OPSET)],
                               ir_version=ONNX_IR_VERSION, doc_string="\n".join(describe(w)))
     meta = {"observation_size": str(w.n_obs), "action_history": str(w.action_history),
-            "error_integral": str(w.error_integral).lower(), "action_size": str(w.n_action),
-            "observation_layout": "\n".join(observation_layout(w.action_history, w.error_integral)),
+            "error_integral": str(w.error_integral).lower(), "integral_zone": f"{w.integral_zone:g}",
+            "action_size": str(w.n_action),
+            "observation_layout": "\n".join(observation_layout(w.action_history, w.error_integral, w.integral_zone)),
             "action_layout": ACTION_LAYOUT, "deterministic_action": w.deterministic_action,
             "frame_skip": str(w.frame_skip), "provenance": "\n".join(w.provenance)}
     helper.set_model_props(model, meta)

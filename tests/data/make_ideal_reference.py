@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.mixer import mix_to_action
-from quadhover_env import SCENARIOS
+from quadhover_env.scenarios import SCORED_SCENARIOS
 from quadhover_env.params import QuadParams
 from quadhover_env.scenarios import DT
 from quadhover_env.spaces import O
@@ -89,7 +89,7 @@ def record(scenario: str, mode: str) -> tuple[np.ndarray, np.ndarray]:
 
 def main() -> None:
     data = {}
-    for name in SCENARIOS:
+    for name in SCORED_SCENARIOS:
         for mode in ("pid", "random"):
             data[f"{name}/{mode}/states"], data[f"{name}/{mode}/rewards"] = record(name, mode)
     np.savez_compressed(OUT, stride=STRIDE, seeds=np.array(SEEDS), **data)

@@ -19,19 +19,26 @@ from quadhover_env.scenarios import SCENARIOS, Scenario
 from quadhover_env.vector_env import QuadHoverVectorEnv
 
 FIELDS = [f.name for f in dataclasses.fields(EnvOptions)]
+NEEDS = {"integral_zone": {"error_integral": True}}
+"""The fields whose non-default value needs another field's (an integral zone without the integral is an error)."""
+
+
+def one_field(name: str, cases: dict) -> dict:
+    """Keywords setting field ``name`` to its case (and what it needs)."""
+    return {**NEEDS.get(name, {}), name: cases[name]}
 
 
 def test_every_field_has_a_role_and_a_non_default_case(env_options_cases):
     assert sorted(env_options_cases) == sorted(FIELDS)
     for name in FIELDS:
         assert EnvOptions.role(name) in ROLES
-        assert getattr(EnvOptions(**{name: env_options_cases[name]}), name) != getattr(EnvOptions(), name)
-    assert set(EnvOptions.fields_of("policy")) == {"action_history", "error_integral", "frame_skip"}
+        assert getattr(EnvOptions(**one_field(name, env_options_cases)), name) != getattr(EnvOptions(), name)
+    assert set(EnvOptions.fields_of("policy")) == {"action_history", "error_integral", "integral_zone", "frame_skip"}
 
 
 @pytest.mark.parametrize("name", FIELDS)
 def test_json_round_trip_of_every_field(name, env_options_cases):
-    opts = EnvOptions(**{name: env_options_cases[name]})
+    opts = EnvOptions(**one_field(name, env_options_cases))
     text = json.dumps(opts.to_json())  # what is written to env_options.json
     assert EnvOptions.from_json(json.loads(text)) == opts
 
@@ -184,8 +191,9 @@ class _Trained:
 
 
 def test_rollout_flies_a_policy_with_its_own_policy_options():
-    trained = _Trained(action_history=2, error_integral=True, frame_skip=2, vehicle="realistic")
-    assert policy_options(trained) == {"action_history": 2, "error_integral": True, "frame_skip": 2}
+    trained = _Trained(action_history=2, error_integral=True, integral_zone=0.3, frame_skip=2, vehicle="realistic")
+    assert policy_options(trained) == {"action_history": 2, "error_integral": True, "integral_zone": 0.3,
+                                       "frame_skip": 2}
     seen = []
     inner = trained.predict
     trained.predict = lambda obs, *a, **k: (seen.append(np.shape(obs)), inner(obs, *a, **k))[1]

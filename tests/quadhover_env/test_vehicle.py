@@ -16,6 +16,7 @@ import quadhover_env  # noqa: F401
 from quadhover_env import VEHICLES, QuadParams, Randomization, Range, Scenario, SensorNoise, Vehicle
 from quadhover_env.dynamics import rotor_aero_wrench
 from quadhover_env.env import QuadHoverEnv
+from quadhover_env.scenarios import SCORED_SCENARIOS
 from quadhover_env.params import PAPER_OMEGA_MAX
 from quadhover_env.spaces import O, omega_to_action
 from quadhover_env.state import S
@@ -39,7 +40,7 @@ def with_params(vehicle: Vehicle, **changes) -> Vehicle:
 
 
 # ---- the ideal preset flies the recorded trajectories of the paper's model -------------------------
-@pytest.mark.parametrize("scenario", list(quadhover_env.SCENARIOS))
+@pytest.mark.parametrize("scenario", SCORED_SCENARIOS)
 @pytest.mark.parametrize("mode", ["pid", "random"])
 def test_ideal_preset_equals_recorded_trajectories(scenario, mode):
     """tests/data/ideal_reference.npz was recorded before motors, delay, noise and aero existed."""

@@ -134,7 +134,8 @@ def test_train_with_the_error_integral_saves_it_flies_it_and_resumes(tmp_path):
 
     out = tmp_path / "integral"
     code = main(["train", "--scenario", "hover,gust", "--timesteps", "256", "--action-history", "1", "--error-integral",
-                 "--integral-zone", "0.2", "--eval-freq", "128", "--n-eval-episodes", "1", "--checkpoint-freq", "128", "--out", str(out), *TINY])
+                 "--integral-zone", "0.2",
+                 "--eval-freq", "128", "--n-eval-episodes", "1", "--checkpoint-freq", "128", "--out", str(out), *TINY])
     assert code == 0
     config = json.loads((out / "config.json").read_text())
     assert config["error_integral"] is True
@@ -248,7 +249,8 @@ def test_sigint_saves_a_loadable_checkpoint(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("args, message", [
     (["--algo", "dqn"], "invalid choice: 'dqn' (choose from 'ppo', 'sac')"),
-    (["--scenario", "windy"], "unknown scenario 'windy'; valid: hover, gust, cosine_gust, turbulence, tilted, all"),
+    (["--scenario", "windy"],
+     "unknown scenario 'windy'; valid: hover, gust, cosine_gust, turbulence, tilted, severe_turbulence, all"),
     (["--scenario", "hover,windy"], "unknown scenario 'windy'"),
     (["--timesteps", "0"], "--timesteps must be an integer >= 1, got 0"),
     (["--timesteps", "-5"], "--timesteps must be an integer >= 1, got -5"),

@@ -39,7 +39,7 @@ needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc)")
 CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 TINY_THRUST_MEAN = ["--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--net-arch", "16,8",
                     "--activation", "relu", "--action-history", "2", "--error-integral",
-                    "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--verbose", "0"]
+                    "--integral-zone", "2", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--verbose", "0"]
 MEASURED: dict[tuple[str, str], float] = {}
 """(policy, format) -> max abs difference from predict (printed with pytest -s)."""
 
@@ -241,10 +241,12 @@ def test_exports_say_their_layout_and_provenance(cases, export_dir):
     # the tiny model sees its error integral: 12 + 4 x 2 + 3 floats, the integrals last
     assert "23 floats = 12 + 4 * action_history (action_history = 2) + 3 error integrals" in tiny
     assert "obs[20 .. 22]: the time integrals of obs[0], obs[1], obs[2]" in tiny
+    assert "every control period while its magnitude is at most 2 m (else nothing)" in tiny  # its integral zone
     assert "#define QUADHOVER_OBS_DIM 23" in tiny
     tiny_onnx = onnx.load(str(export(cases["tiny-thrust-mean"][0], "onnx", export_dir)))
     meta = {p.key: p.value for p in tiny_onnx.metadata_props}
     assert (meta["observation_size"], meta["action_history"], meta["error_integral"]) == ("23", "2", "true")
+    assert meta["integral_zone"] == "2"
 
 
 def _unwrapped(comment: str) -> str:

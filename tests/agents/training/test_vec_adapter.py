@@ -133,7 +133,7 @@ def test_parse_scenarios_and_split():
     assert [s.name for s in parse_scenarios("all")] == list(ALL_SCENARIOS)
     assert [s.name for s in parse_scenarios("gust, hover")] == ["gust", "hover"]
     assert [s.name for s in parse_scenarios(["tilted", SHORT])] == ["tilted", "short"]
-    valid = "valid: hover, gust, cosine_gust, turbulence, tilted, all"
+    valid = "valid: hover, gust, cosine_gust, turbulence, tilted, severe_turbulence, all"
     with pytest.raises(ValueError, match=f"unknown scenario 'windy'; {valid}"):
         parse_scenarios("hover,windy")
     with pytest.raises(ValueError, match="twice"):
