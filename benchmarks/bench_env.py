@@ -221,9 +221,11 @@ def trim_actions(sim, rows=None) -> np.ndarray:
 def interleaved_rates(num_envs, seconds, scenario, configs, repeats=8):
     """Env-steps/s of each env of ``configs`` ((label, kwargs), ...), each the best of ``repeats`` windows
     of ``seconds / (len(configs) repeats)``, the windows of the configurations alternating, and each env's
-    resets per env-step. Every copy flies its trim command (:func:`trim_actions`, refreshed for the copies
-    that reset): the open-loop analogue of a hovering policy, so episodes end as they would under a good
-    policy, not because an untrimmed command tips a vehicle with a trim torque over."""
+    resets per env-step. Every copy flies its trim command (:func:`trim_actions`): the open-loop analogue of a
+    hovering policy, so episodes end as they would under a good policy, not because an untrimmed command tips
+    a vehicle with a trim torque over. A copy that ends is trimmed again once it has reset (NEXT_STEP
+    autoreset: on the step after its last, when its new vehicle is drawn), and the time counted is the time
+    in ``env.step`` only: computing the trims is the policy's work, not the env's."""
     envs = [_vector_env(num_envs, scenario, **kw) for _, kw in configs]
     actions = [trim_actions(env.unwrapped.sim) for env in envs]
     for env, action in zip(envs, actions):  # compile / warm up
@@ -232,20 +234,23 @@ def interleaved_rates(num_envs, seconds, scenario, configs, repeats=8):
     best = [0.0] * len(envs)
     resets = [0] * len(envs)
     steps = [0] * len(envs)
+    pending = [np.zeros(0, dtype=np.int64) for _ in envs]  # copies that ended on the last step: they reset next
     for _ in range(repeats):
         for k, env in enumerate(envs):
             sim, action = env.unwrapped.sim, actions[k]
-            n, start = 0, time.perf_counter()
+            n, stepping, start = 0, 0.0, time.perf_counter()
             while time.perf_counter() - start < seconds / (len(envs) * repeats):
                 for _ in range(10):
+                    t0 = time.perf_counter()
                     _, _, terminated, truncated, _ = env.step(action)
-                    ended = np.flatnonzero(terminated | truncated)
-                    if len(ended):  # NEXT_STEP autoreset: these copies start anew on the next step
-                        resets[k] += len(ended)
-                        action[ended] = trim_actions(sim, ended)
+                    stepping += time.perf_counter() - t0
+                    if len(pending[k]):  # reset by this step: trim them for their new vehicles
+                        action[pending[k]] = trim_actions(sim, pending[k])
+                    pending[k] = np.flatnonzero(terminated | truncated)
+                    resets[k] += len(pending[k])
                 n += 10 * num_envs
             steps[k] += n
-            best[k] = max(best[k], n / (time.perf_counter() - start))
+            best[k] = max(best[k], n / stepping)
     return best, [r / s for r, s in zip(resets, steps)]
 
 

@@ -18,11 +18,10 @@ The frozen presets are in :data:`RANDOMIZATIONS`.
 
 from __future__ import annotations
 
-import functools
 import math
 import numbers
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -110,16 +109,46 @@ def _parse_range(name: str, spec) -> Range:
 _SPECIAL_FIELDS = ("thrust_to_weight", "delay_steps", "inertia", "noise", *_FRACTION_TRIMS)
 
 
-@functools.lru_cache(maxsize=256)
-def _plain_columns(ranges: tuple[tuple[str, Range], ...]):
-    """The fields of ``ranges`` drawn as value = low + (high - low) u into their own column, as arrays
-    (columns, index into u, low, high, relative), or None if there are none."""
+@dataclass(frozen=True)
+class _DrawPlan:
+    """How :meth:`Randomization.draw` fills the columns, worked out once per distribution."""
+
+    plain: tuple | None
+    """The fields drawn as value = low + (high - low) u into their own column, as arrays (columns, index into
+    u, low, high, relative), or None if there are none."""
+    ratio: tuple | None
+    """(index into u, low, high) of ``thrust_to_weight``, or None."""
+    delay: tuple | None
+    """(index into u, column, first, last) of ``delay_steps``, or None."""
+    scales: tuple
+    """((index into u, columns, low, high), ...) of ``inertia`` and ``noise``: factors on several columns."""
+    tied: bool
+    """``motor_tau`` drawn without ``motor_tau_down``: a spin-down equal to spin-up follows it."""
+    fractions: tuple
+    """((index into u, axis, low, high), ...) of the trim torques given as fractions of the largest torque."""
+
+
+def _draw_plan(ranges: tuple[tuple[str, Range], ...]) -> _DrawPlan:
     plain = [(c, key, r) for c, (key, r) in enumerate(ranges) if key not in _SPECIAL_FIELDS]
-    if not plain:
-        return None
-    return (np.array([_COLUMN[key] for _, key, _ in plain]), np.array([c for c, _, _ in plain]),
+    keys = {key: (c, r) for c, (key, r) in enumerate(ranges)}
+    ratio = delay = None
+    scales, fractions = [], []
+    for c, (key, r) in enumerate(ranges):
+        if key == "thrust_to_weight":
+            ratio = (c, r.low, r.high)
+        elif key == "delay_steps":
+            delay = (c, _COLUMN[key], math.ceil(r.low), math.floor(r.high))
+        elif key in ("inertia", "noise"):
+            scales.append((c, _INERTIA_COLUMNS if key == "inertia" else _NOISE_COLUMNS, *r.bounds(1.0)))
+        elif key in _FRACTION_TRIMS:
+            fractions.append((c, _FRACTION_TRIMS[key], r.low, r.high))
+    return _DrawPlan(
+        plain=None if not plain else (
+            np.array([_COLUMN[key] for _, key, _ in plain]), np.array([c for c, _, _ in plain]),
             np.array([r.low for _, _, r in plain]), np.array([r.high for _, _, r in plain]),
-            np.array([r.relative for _, _, r in plain]))
+            np.array([r.relative for _, _, r in plain])),
+        ratio=ratio, delay=delay, scales=tuple(scales), tied="motor_tau" in keys and "motor_tau_down" not in keys,
+        fractions=tuple(fractions))
 
 
 @dataclass(frozen=True)
@@ -130,6 +159,8 @@ class Randomization:
     name: str = "custom"
     min_thrust_to_weight: float = MIN_THRUST_TO_WEIGHT
     """Refuse (ValueError) a distribution whose worst vehicle has a thrust-to-weight ratio below this (>= 1)."""
+    _plan: _DrawPlan = field(init=False, repr=False, compare=False)
+    """How :meth:`draw` fills the columns (from ``ranges``, set once)."""
 
     def __post_init__(self) -> None:
         floor = self.min_thrust_to_weight
@@ -166,6 +197,7 @@ class Randomization:
                                      f"1 cannot hover), e.g. (1.8, 2.5); got {rng!r}")
             elif not rng.relative and rng.low < 0 and key not in _TRIM_FIELDS:
                 raise ValueError(f"randomize[{key!r}]: absolute low {rng.low!r} must be >= 0")
+        object.__setattr__(self, "_plan", _draw_plan(self.ranges))
 
     @classmethod
     def from_dict(cls, spec: Mapping, name: str = "custom",
@@ -242,26 +274,22 @@ class Randomization:
         hover speed + 1000 rad/s (``omega_max=None``), recomputed from the drawn m and b.
         """
         out = np.array(base, dtype=np.float64, copy=True)
-        keys = dict(self.ranges)
-        ratio = None
-        plain = _plain_columns(self.ranges)
-        if plain is not None:  # every plain field at once (the same arithmetic per element as one at a time)
-            cols, c, low, high, relative = plain
+        plan = self._plan
+        if plan.plain is not None:  # every plain field at once (the same arithmetic per element as one at a time)
+            cols, c, low, high, relative = plan.plain
             b = base[:, cols]
             lo, hi = np.where(relative, b * (1.0 + low), low), np.where(relative, b * (1.0 + high), high)
             out[:, cols] = lo + (hi - lo) * u[:, c]
-        for c, (key, r) in enumerate(self.ranges):
-            uc = u[:, c]
-            if key == "thrust_to_weight":
-                ratio = r.low + (r.high - r.low) * uc
-            elif key == "delay_steps":
-                first, last = math.ceil(r.low), math.floor(r.high)
-                out[:, _COLUMN[key]] = first + np.minimum(np.floor(uc * (last - first + 1)), last - first)
-            elif key in ("inertia", "noise"):  # after the plain fields: Ix, Iy, Iz are drawn first, then scaled
-                lo, hi = r.bounds(1.0)
-                cols = _INERTIA_COLUMNS if key == "inertia" else _NOISE_COLUMNS
-                out[:, cols] *= (lo + (hi - lo) * uc)[:, None]
-        if "motor_tau" in keys and "motor_tau_down" not in keys:  # a spin-down equal to spin-up follows it
+        ratio = None
+        if plan.ratio is not None:
+            c, low, high = plan.ratio
+            ratio = low + (high - low) * u[:, c]
+        if plan.delay is not None:
+            c, column, first, last = plan.delay
+            out[:, column] = first + np.minimum(np.floor(u[:, c] * (last - first + 1)), last - first)
+        for c, cols, lo, hi in plan.scales:  # after the plain fields: Ix, Iy, Iz are drawn first, then scaled
+            out[:, cols] *= (lo + (hi - lo) * u[:, c])[:, None]
+        if plan.tied:  # a spin-down equal to spin-up follows it
             tied = base[:, _COLUMN["motor_tau_down"]] == base[:, _COLUMN["motor_tau"]]
             out[tied, _COLUMN["motor_tau_down"]] = out[tied, _COLUMN["motor_tau"]]
         m, g, b = out[:, _COLUMN["m"]], out[:, _COLUMN["g"]], out[:, _COLUMN["b"]]
@@ -270,12 +298,11 @@ class Randomization:
         elif floating_limit is not None and np.any(floating_limit):
             rows = np.flatnonzero(floating_limit)
             out[rows, _COLUMN["omega_max"]] = np.sqrt(m[rows] * g[rows] / (4.0 * b[rows])) + 1000.0
-        fractions = [(c, _FRACTION_TRIMS[key], r) for c, (key, r) in enumerate(self.ranges) if key in _FRACTION_TRIMS]
-        if fractions:  # of the drawn vehicle's own largest torque
+        if plan.fractions:  # of the drawn vehicle's own largest torque
             torque = max_torques(out)
-            for c, axis, r in fractions:
-                out[:, _COLUMN[("trim_torque_x", "trim_torque_y")[axis]]] = \
-                    (r.low + (r.high - r.low) * u[:, c]) * torque[:, axis]
+            for c, axis, low, high in plan.fractions:
+                column = _COLUMN[("trim_torque_x", "trim_torque_y")[axis]]
+                out[:, column] = (low + (high - low) * u[:, c]) * torque[:, axis]
         out[:, _COLUMN["min_thrust_to_weight"]] = np.minimum(base[:, _COLUMN["min_thrust_to_weight"]],
                                                              self.min_thrust_to_weight)
         return out
