@@ -37,6 +37,7 @@ def test_shipped_crazyflie_files_match_their_provenance():
                                                       ["env_options"])
     assert policy_options(policy) == {"action_history": prov["config"]["action_history"],
                                       "error_integral": prov["config"]["error_integral"],
+                                      "integral_zone": prov["config"]["integral_zone"],
                                       "frame_skip": prov["config"]["frame_skip"]}
 
 
@@ -45,3 +46,5 @@ def test_crazyflie_policy_flies_the_crazyflie_without_crashing(scenario):
     s = score(rollout(make_policy("pretrained-crazyflie"), scenario, [0, 1, 2], vehicle="crazyflie"))
     assert s["crashed"].sum() == 0
     assert (s["iae"] < 3.0).all()  # it reaches the set point and holds it (sitting on the ground: ~20 m.s)
+    # and holds it without an offset: its error integral (collected within 0.2 m) trims the hover thrust
+    assert (s["steady_state_error"] < 0.01).all()  # (without the zone: 1.2-4.4 cm below the set point)
