@@ -229,7 +229,8 @@ def test_score_holds_the_action_of_a_frame_skip_run(trained):
     log, r = trained["ppo"]
     assert r.returncode == 0, r.stderr[-2000:]
     policy = zoo.load_zoo_policy(zoo.find_run(log, "ppo"), "ppo")
-    assert policy_options(policy) == {"action_history": 0, "error_integral": False, "frame_skip": 2}
+    assert policy_options(policy) == {"action_history": 0, "error_integral": False, "integral_zone": 0.0,
+                                      "frame_skip": 2}
     traj = rollout(policy, "tilted", [0], max_steps=40)
     env = QuadHoverVectorEnv(1, "tilted", frame_skip=2, max_episode_steps=20)
     obs, _ = env.reset(seed=0)

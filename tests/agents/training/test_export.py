@@ -39,7 +39,8 @@ needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc)")
 CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 TINY_THRUST_MEAN = ["--n-envs", "4", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--net-arch", "16,8",
                     "--activation", "relu", "--action-history", "2", "--error-integral",
-                    "--integral-zone", "2", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--verbose", "0"]
+                    "--integral-zone", "2", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar",
+                    "--verbose", "0"]
 MEASURED: dict[tuple[str, str], float] = {}
 """(policy, format) -> max abs difference from predict (printed with pytest -s)."""
 

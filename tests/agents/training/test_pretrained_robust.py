@@ -36,13 +36,15 @@ def test_robust_policy_carries_its_env_options():
     config = prov["config"]
     assert policy_options(policy) == {"action_history": config["action_history"],
                                       "error_integral": config.get("error_integral", False),
+                                      "integral_zone": config.get("integral_zone", 0.0),
                                       "frame_skip": config.get("frame_skip", 1)}
     assert policy.env_options == EnvOptions.from_json(
         json.loads((ROBUST_DIR / "env_options.json").read_text())["env_options"])  # the file shipped beside it
     assert (policy.env_options.vehicle, policy.env_options.randomize.name) == (config["vehicle"], config["randomize"])
     for name in ("pid", "lqr", "fuzzy", "fuzzy-tuned", "fuzzy-cascade"):
         assert policy_options(make_policy(name)) == {}, name
-    assert policy_options(make_policy("pretrained")) == {"action_history": 0, "error_integral": False, "frame_skip": 1}
+    assert policy_options(make_policy("pretrained")) == {"action_history": 0, "error_integral": False,
+                                                         "integral_zone": 0.0, "frame_skip": 1}
     # flown in a plain gym.make loop with its policy options (the README's recipe)
     env = gym.make("QuadHover-v0", scenario="hover", vehicle="realistic", **policy_options(policy))
     obs, _ = env.reset(seed=0)

@@ -70,7 +70,8 @@ def test_train_saves_its_env_options_beside_every_model_and_checkpoint(run):
 @pytest.mark.slow
 def test_the_model_is_flown_with_its_policy_options_whatever_the_experiment(run):
     policy = load_sb3_policy(run / "model.zip")
-    assert policy_options(policy) == {"action_history": 2, "error_integral": True, "frame_skip": 3}
+    assert policy_options(policy) == {"action_history": 2, "error_integral": True, "integral_zone": 0.0,
+                                      "frame_skip": 3}
     seen = []
     inner = policy.predict
 

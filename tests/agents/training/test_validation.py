@@ -18,9 +18,10 @@ CONFIGS = (TrainConfig, EvaluateConfig, CompareConfig, RobustnessConfig)
 BAD = {
     "TrainConfig": dict(
         algo="dqn", scenario="windy", timesteps=0, seed=-1, n_envs=0, vehicle="shiny", randomize="wild",
-        action_history=101, error_integral="yes", reward_weights="tilt=-1", train_episode_s=float("nan"), frame_skip=0,
-        out=5, resume=None,
-        overwrite="yes", n_steps=0, batch_size=1, n_epochs=0, learning_rate=float("nan"), gamma=1.5,
+        action_history=101, error_integral="yes", integral_zone=-0.5, reward_weights="tilt=-1",
+        train_episode_s=float("nan"), frame_skip=0, out=5, resume=None,
+        overwrite="yes", n_steps=0, batch_size=1, n_epochs=0, learning_rate=float("nan"), lr_schedule="cosine",
+        gamma=1.5,
         gae_lambda=-0.1, clip_range=float("nan"), ent_coef=-0.01, max_grad_norm=-1.0, net_arch=(64, 0),
         activation="sigmoid", log_std_init=float("nan"), hover_start="yes", norm_reward=1, buffer_size=0,
         learning_starts=-1,
