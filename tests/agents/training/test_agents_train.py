@@ -388,3 +388,22 @@ def test_a_linear_learning_rate_decays_to_zero_over_the_run_and_its_resume(tmp_p
     assert main(["train", "--scenario", "hover", "--timesteps", "768", "--learning-rate", "1e-3", "--eval-freq", "0",
                  "--checkpoint-freq", "0", "--out", str(constant), *TINY]) == 0
     assert [lr for _, lr in rates(constant)] == [1e-3, 1e-3]
+
+
+@pytest.mark.slow
+def test_training_evaluations_do_not_change_what_is_learnt(tmp_path):
+    """--eval-freq only watches: a run with evaluations trains the same weights as one without (the evaluation
+    env and its seeds draw nothing from the training streams), so a recipe's time can be measured without them."""
+    import zipfile
+
+    weights = []
+    for freq in ("0", "256"):
+        out = tmp_path / f"eval{freq}"
+        assert main(["train", "--scenario", "hover,gust", "--vehicle", "realistic", "--randomize", "robust",
+                     "--error-integral", "--integral-zone", "0.2", "--timesteps", "768", "--eval-freq", freq,
+                     "--n-eval-episodes", "2", "--checkpoint-freq", "0", "--out", str(out), *TINY]) == 0
+        with zipfile.ZipFile(out / "model.zip") as z:
+            weights.append(z.read("policy.pth"))
+    assert (tmp_path / "eval256" / "evaluations.npz").is_file()
+    assert not (tmp_path / "eval0" / "evaluations.npz").exists()
+    assert weights[0] == weights[1]
