@@ -159,7 +159,8 @@ def load_sb3_policy(path: str | Path, normalizer_path: str | Path | None = None)
                         "(quadhover train saves it beside the model)")
     normalizer = load_normalizer(normalizer_path)  # vecnormalize.json if there (no pickle read), else the .pkl
     options = read_env_options(path)
-    if options is None:  # a bare SB3 file: its observation size says its action history (and error integral)
+    if options is None:  # a bare SB3 file: its observation size says its action history (and error integral);
+        # not its frame skip or integral zone (defaults: 1, none), which only env_options.json beside it keeps
         shape = model.observation_space.shape
         assert shape is not None  # a Box
         extra = max(int(np.prod(shape)) - N_OBS, 0)
