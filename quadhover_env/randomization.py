@@ -314,7 +314,7 @@ class Randomization:
         return Vehicle.from_description(row[0])
 
 
-_REALISTIC = {
+_RELATIVE_AIRFRAME = {
     "m": {"relative": (-0.2, 0.2)},
     "inertia": {"relative": (-0.3, 0.3)},
     "b": {"relative": (-0.1, 0.1)},
@@ -322,14 +322,20 @@ _REALISTIC = {
     "d": {"relative": (-0.05, 0.05)},
     "drag_xy": {"relative": (-0.3, 0.3)},
     "drag_z": {"relative": (-0.3, 0.3)},
-    "motor_tau": (0.03, 0.08),
-    "motor_tau_down": (0.04, 0.15),
     "k_d": {"relative": (-0.5, 0.5)},
-    "hub_height": (0.0, 0.03),
     "frame_drag_xy": {"relative": (-0.5, 0.5)},
     "frame_drag_z": {"relative": (-0.5, 0.5)},
-    "delay_steps": (1, 3),
     "noise": (0.5, 2.0),
+}
+"""The ranges relative to the base vehicle that ``realistic`` and ``airframes`` share (body, rotor and drag
+constants; the sensor noise as a factor)."""
+
+_REALISTIC = {
+    **_RELATIVE_AIRFRAME,
+    "motor_tau": (0.03, 0.08),
+    "motor_tau_down": (0.04, 0.15),
+    "hub_height": (0.0, 0.03),
+    "delay_steps": (1, 3),
     "trim_force_x": (-1.0, 1.0),
     "trim_force_y": (-1.0, 1.0),
     "trim_torque_x": (-0.2, 0.2),
@@ -375,20 +381,10 @@ RANDOMIZATIONS: dict[str, Randomization] = {
         "thrust_to_weight": (1.5, 2.5),
     }, name="robust"),
     "airframes": Randomization.from_dict({
-        "m": {"relative": (-0.2, 0.2)},
-        "inertia": {"relative": (-0.3, 0.3)},
-        "b": {"relative": (-0.1, 0.1)},
-        "k": {"relative": (-0.2, 0.2)},
-        "d": {"relative": (-0.05, 0.05)},
-        "drag_xy": {"relative": (-0.3, 0.3)},
-        "drag_z": {"relative": (-0.3, 0.3)},
+        **_RELATIVE_AIRFRAME,
         "motor_tau": {"relative": (-0.4, 0.4)},
         "motor_tau_down": {"relative": (-0.4, 0.4)},
-        "k_d": {"relative": (-0.5, 0.5)},
-        "frame_drag_xy": {"relative": (-0.5, 0.5)},
-        "frame_drag_z": {"relative": (-0.5, 0.5)},
         "delay_steps": (0, 3),
-        "noise": (0.5, 2.0),
         "thrust_to_weight": (1.5, 2.5),
         "trim_roll": (-0.06, 0.06),
         "trim_pitch": (-0.06, 0.06),
